@@ -1,0 +1,1 @@
+//! hydrobond facade
