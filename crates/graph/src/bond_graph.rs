@@ -26,6 +26,18 @@ pub struct Parameter {
     pub description: Option<String>,
 }
 
+/// A derived parameter: an expression of other parameters (`Ca = V0/B`, `K = Cd*w*sqrt(2/rho)`),
+/// computed once per parameter set in the compiled parameter prelude, never per RHS call.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DerivedParameter {
+    /// The name laws use.
+    pub name: String,
+    /// The defining expression, over parameters and earlier derived parameters.
+    pub value: expr::ExprId,
+    /// A free description.
+    pub description: Option<String>,
+}
+
 /// A named input: a function of time `t` (step, ramp, sine, table), in SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Input {
@@ -51,6 +63,7 @@ pub struct BondGraph {
     graph: StableGraph<Element, Bond>,
     signals: Vec<Signal>,
     parameters: BTreeMap<String, Parameter>,
+    derived: Vec<DerivedParameter>,
     inputs: BTreeMap<String, Input>,
     /// The expressions of every law, parameter and input.
     pub exprs: ExprPool,
@@ -64,6 +77,8 @@ struct BondGraphData {
     graph: StableGraph<Element, Bond>,
     signals: Vec<Signal>,
     parameters: BTreeMap<String, Parameter>,
+    #[serde(default)]
+    derived: Vec<DerivedParameter>,
     inputs: BTreeMap<String, Input>,
     exprs: ExprPool,
 }
@@ -84,6 +99,7 @@ impl From<BondGraphData> for BondGraph {
             graph: data.graph,
             signals: data.signals,
             parameters: data.parameters,
+            derived: data.derived,
             inputs: data.inputs,
             exprs: data.exprs,
             element_names,
@@ -98,6 +114,7 @@ impl From<BondGraph> for BondGraphData {
             graph: g.graph,
             signals: g.signals,
             parameters: g.parameters,
+            derived: g.derived,
             inputs: g.inputs,
             exprs: g.exprs,
         }
@@ -201,8 +218,7 @@ impl BondGraph {
 
     /// Add a parameter; parameter and input names share one namespace.
     pub fn add_parameter(&mut self, parameter: Parameter) -> Result<(), GraphError> {
-        if self.parameters.contains_key(&parameter.name) || self.inputs.contains_key(&parameter.name)
-        {
+        if self.is_name_taken(&parameter.name) {
             return Err(GraphError::DuplicateParameter {
                 name: parameter.name,
             });
@@ -211,9 +227,25 @@ impl BondGraph {
         Ok(())
     }
 
+    /// Add a derived parameter (after the parameters it reads); names share one namespace
+    /// with parameters and inputs.
+    pub fn add_derived_parameter(&mut self, derived: DerivedParameter) -> Result<(), GraphError> {
+        if self.is_name_taken(&derived.name) {
+            return Err(GraphError::DuplicateParameter { name: derived.name });
+        }
+        self.derived.push(derived);
+        Ok(())
+    }
+
+    fn is_name_taken(&self, name: &str) -> bool {
+        self.parameters.contains_key(name)
+            || self.inputs.contains_key(name)
+            || self.derived.iter().any(|d| d.name == name)
+    }
+
     /// Add an input; parameter and input names share one namespace.
     pub fn add_input(&mut self, input: Input) -> Result<(), GraphError> {
-        if self.parameters.contains_key(&input.name) || self.inputs.contains_key(&input.name) {
+        if self.is_name_taken(&input.name) {
             return Err(GraphError::DuplicateParameter { name: input.name });
         }
         self.inputs.insert(input.name.clone(), input);
@@ -344,6 +376,11 @@ impl BondGraph {
     /// Parameters by name.
     pub fn parameters(&self) -> &BTreeMap<String, Parameter> {
         &self.parameters
+    }
+
+    /// Derived parameters, in definition order (each reads only earlier ones).
+    pub fn derived_parameters(&self) -> &[DerivedParameter] {
+        &self.derived
     }
 
     /// Inputs by name.

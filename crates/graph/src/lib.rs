@@ -45,7 +45,7 @@ mod element;
 mod error;
 
 pub use bond::{Bond, BondEnd, BondId, ElementId, Signal, SignalSource};
-pub use bond_graph::{BondGraph, Input, Parameter};
+pub use bond_graph::{BondGraph, DerivedParameter, Input, Parameter};
 pub use element::{Element, ElementKind, Law, PortCount, RPreference};
 pub use error::{GraphError, ValidationErrors};
 

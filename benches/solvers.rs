@@ -1,0 +1,2 @@
+//! Integrator benchmarks (being written).
+fn main() {}

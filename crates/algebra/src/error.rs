@@ -1,0 +1,163 @@
+//! The one error type of the crate: everything `derive` and `reduce` can refuse, in model terms.
+
+use thiserror::Error;
+
+/// Why an equation set or a state model could not be built.
+///
+/// Every variant names the element, bond or variable concerned, so the caller can point at the
+/// model line that is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum AlgebraError {
+    /// A bond has no causal stroke: causality is incomplete.
+    #[error("bond `{bond}` has no causal stroke; assign causality first")]
+    MissingStroke {
+        /// The bond.
+        bond: String,
+    },
+    /// The causality assignment reports conflicts; equations cannot be written.
+    #[error("the causal graph has conflicts: {conflicts}")]
+    ConflictedCausality {
+        /// The conflicts as the causality report states them.
+        conflicts: String,
+    },
+    /// An element's strokes break its causal rule (a source against its own causality, a
+    /// 0-junction with two strokes, a TF with none…).
+    #[error("{symbol} `{element}`: {reason}")]
+    CausalConflict {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// What is wrong, in the book's terms.
+        reason: String,
+    },
+    /// An element has the wrong number or direction of power bonds for its kind.
+    #[error("{symbol} `{element}`: {reason}")]
+    BadPorts {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An element needs a constitutive law to give its equation and has none.
+    #[error("{symbol} `{element}` has no law; it needs {needs}")]
+    MissingLaw {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// The forms of law that would do.
+        needs: String,
+    },
+    /// A law of a form that does not belong on the element.
+    #[error("{symbol} `{element}` cannot have a {form} law")]
+    LawDoesNotFit {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// The law's form.
+        form: String,
+    },
+    /// A law cannot be solved for the variable causality makes its object (it does not
+    /// depend on it).
+    #[error("the law of {symbol} `{element}` does not depend on `{variable}`, which causality makes its object")]
+    NonInvertibleLaw {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// The variable the law should give.
+        variable: String,
+    },
+    /// A nonlinear storage law (`E = φ(q)`, `Q = φ(p)`) in derivative causality.
+    #[error("{symbol} `{element}` has a nonlinear {form} law but derivative causality; give it a linear law or restructure the graph")]
+    NonlinearDerivativeStorage {
+        /// The element.
+        element: String,
+        /// Its symbol.
+        symbol: String,
+        /// The law's form.
+        form: String,
+    },
+    /// Two distinct power variables were given the same name.
+    #[error("`{name}` names two different power variables (on bonds {first} and on bonds {second})")]
+    VariableNameClash {
+        /// The name.
+        name: String,
+        /// The bonds of the first variable.
+        first: String,
+        /// The bonds of the second.
+        second: String,
+    },
+    /// A power variable has the name of a parameter, derived parameter or input.
+    #[error("power variable `{name}` (bonds {bonds}) has the name of a parameter or input")]
+    VariableShadowsParameter {
+        /// The name.
+        name: String,
+        /// The bonds of the variable.
+        bonds: String,
+    },
+    /// A law names something that is neither a power variable, a parameter, an input, a
+    /// signal nor `t`.
+    #[error("the law of `{element}` uses `{name}`, which is not a variable, parameter, input or signal")]
+    UnknownName {
+        /// The element whose law it is.
+        element: String,
+        /// The unknown name.
+        name: String,
+    },
+    /// A configuration names an element that is not in the graph, or not of the right kind.
+    #[error("no {what} `{name}`")]
+    UnknownElement {
+        /// What was looked for (`I element`).
+        what: String,
+        /// The name given.
+        name: String,
+    },
+    /// The count check of §5.5.5 step 6 failed.
+    #[error("count check failed: {detail}")]
+    CountMismatch {
+        /// Which variables have no equation or more than one.
+        detail: String,
+    },
+    /// Derived parameters define each other in a cycle.
+    #[error("derived parameters form a cycle: {names}")]
+    DerivedParameterCycle {
+        /// The names in the cycle.
+        names: String,
+    },
+    /// An initial value was given for a name that is not a state.
+    #[error("no state `{name}` to give an initial value")]
+    UnknownState {
+        /// The name given.
+        name: String,
+    },
+    /// A linear algebraic loop whose equations are structurally singular.
+    #[error("the algebraic loop in {variables} is singular (its equations do not determine them)")]
+    SingularLoop {
+        /// The loop's variables.
+        variables: String,
+    },
+    /// A variable in derivative causality depends on the unknowns of a nonlinear implicit
+    /// block, so its time derivative cannot be formed symbolically.
+    #[error("{element} is in derivative causality but `{variable}` depends on the implicit algebraic loop in {unknowns}")]
+    DerivativeThroughImplicitLoop {
+        /// The storage element.
+        element: String,
+        /// The variable to be differentiated.
+        variable: String,
+        /// The loop unknowns.
+        unknowns: String,
+    },
+    /// An expression operation of the `expr` crate failed (an input without a derivative…).
+    #[error("{context}: {message}")]
+    Expression {
+        /// What was being done.
+        context: String,
+        /// The expr crate's message.
+        message: String,
+    },
+}

@@ -1,0 +1,421 @@
+//! The reduced models against the textbook equations, by numeric evaluation at seeded random
+//! points (never by comparing strings).
+
+use crate::fixtures::{self, Fixture, Rng, close, eval, point};
+use crate::{DeriveConfig, PositionRequest, StateKind, StateModel, reduce};
+use graph::ElementKind::*;
+use graph::{Law, Signal, SignalSource};
+use std::collections::BTreeMap;
+
+/// `Fixture` → state model, through the book's strokes.
+fn model(f: &Fixture) -> StateModel {
+    reduce(&f.derive()).unwrap()
+}
+
+/// `dx/dt` of state `name` at `at`.
+fn rate(m: &StateModel, name: &str, at: &BTreeMap<String, f64>) -> f64 {
+    let i = m.state_index(name).unwrap_or_else(|| panic!("no state {name}"));
+    eval(m, m.rhs[i], at)
+}
+
+/// Mass–spring–damper: a force F on a mass m with a damper b and a spring of compliance Ck
+/// (stiffness 1/Ck), all on one 1-junction (common velocity v).
+fn mass_spring_damper() -> Fixture {
+    let mut f = Fixture::new();
+    f.param("m", 2.0).param("b", 0.5).param("Ck", 0.01).input("F", "sine(t, 1, 2, 0, 0)");
+    f.law("Fin", EffortSource, Law::Source, "F")
+        .el("J", OneJunction)
+        .law("mass", Inertia, Law::Inertance, "m")
+        .law("damper", Resistor, Law::EffortOfFlow, "b*v")
+        .law("spring", Capacitor, Law::Capacitance, "Ck");
+    f.bond("b1", "Fin", "J", "F", "v", "J")
+        .bond("b2", "J", "mass", "Fm", "v", "mass")
+        .bond("b3", "J", "damper", "Fb", "v", "J")
+        .bond("b4", "J", "spring", "Fk", "v", "J");
+    f
+}
+
+#[test]
+fn mass_spring_damper_is_the_textbook_one() {
+    let f = mass_spring_damper();
+    let config = DeriveConfig {
+        positions: vec![PositionRequest { element: "mass".into(), name: "x".into() }],
+    };
+    let m = reduce(&f.derive_with(&config)).unwrap();
+    assert_eq!(m.state_names(), ["v", "Fk", "x"]);
+    let mut rng = Rng::new(11);
+    for _ in 0..50 {
+        let (v, fk, x, force) = (rng.uniform(-3.0, 3.0), rng.uniform(-50.0, 50.0), rng.uniform(-1.0, 1.0), rng.uniform(-10.0, 10.0));
+        let (mass, b, ck) = (rng.uniform(0.5, 5.0), rng.uniform(0.0, 2.0), rng.uniform(1e-3, 1e-1));
+        let at = point(&m, &[("v", v), ("Fk", fk), ("x", x), ("F", force), ("m", mass), ("b", b), ("Ck", ck)]);
+        // m·dv/dt = F − b·v − Fk, dFk/dt = v/Ck (Fk = k·x with k = 1/Ck), dx/dt = v.
+        assert!(close(rate(&m, "v", &at), (force - b * v - fk) / mass, 1e-12));
+        assert!(close(rate(&m, "Fk", &at), v / ck, 1e-12));
+        assert!(close(rate(&m, "x", &at), v, 1e-12));
+    }
+}
+
+/// Series RLC driven by a voltage V: common current i through R, L and C.
+#[test]
+fn series_rlc_is_the_textbook_one() {
+    let mut f = Fixture::new();
+    f.param("R", 10.0).param("L", 1e-3).param("C", 1e-6).input("V", "step(t, 0, 0, 12)");
+    f.law("Vs", EffortSource, Law::Source, "V")
+        .el("J", OneJunction)
+        .law("Rr", Resistor, Law::EffortOfFlow, "R*i")
+        .law("Ll", Inertia, Law::Inertance, "L")
+        .law("Cc", Capacitor, Law::Capacitance, "C");
+    f.bond("b1", "Vs", "J", "V", "i", "J")
+        .bond("b2", "J", "Rr", "VR", "i", "J")
+        .bond("b3", "J", "Ll", "VL", "i", "Ll")
+        .bond("b4", "J", "Cc", "VC", "i", "J");
+    let m = model(&f);
+    assert_eq!(m.state_names(), ["i", "VC"]);
+    let mut rng = Rng::new(12);
+    for _ in 0..50 {
+        let (i, vc, v) = (rng.uniform(-1.0, 1.0), rng.uniform(-20.0, 20.0), rng.uniform(-20.0, 20.0));
+        let (r, l, c) = (rng.uniform(1.0, 100.0), rng.uniform(1e-4, 1e-2), rng.uniform(1e-7, 1e-5));
+        let at = point(&m, &[("i", i), ("VC", vc), ("V", v), ("R", r), ("L", l), ("C", c)]);
+        // L·di/dt = V − R·i − VC, C·dVC/dt = i.
+        assert!(close(rate(&m, "i", &at), (v - r * i - vc) / l, 1e-12));
+        assert!(close(rate(&m, "VC", &at), i / c, 1e-12));
+    }
+}
+
+/// §7.5 reduced: the seed's test equations for Fig. 5.12d.
+#[test]
+fn valve_cylinder_load_reduces_to_the_books_state_equations() {
+    let m = model(&fixtures::valve_cylinder_load());
+    assert_eq!(m.state_names(), ["Xm_dot", "Pa"]);
+    assert_eq!(m.states[0].kind, StateKind::InertiaFlow);
+    assert_eq!(m.states[1].kind, StateKind::CapacitorEffort);
+    assert!(m.implicit.is_empty() && m.algebraic_loops.is_empty() && m.eliminations.is_empty());
+    let mut rng = Rng::new(13);
+    for _ in 0..50 {
+        let (v, pa, xv) = (rng.uniform(-0.5, 0.5), rng.uniform(-20e6, 20e6), rng.uniform(-2e-3, 2e-3));
+        let at = point(&m, &[("Xm_dot", v), ("Pa", pa), ("xv", xv)]);
+        let p = |n: &str| at[n];
+        let dp = p("SP") - pa;
+        let ca = p("V0") / p("B");
+        let qs = p("K") * xv * dp.signum() * dp.abs().sqrt();
+        assert!(close(rate(&m, "Pa", &at), (qs - p("A") * v) / ca, 1e-12));
+        assert!(close(rate(&m, "Xm_dot", &at), (p("A") * pa - p("Kf") * v) / p("Im"), 1e-12));
+    }
+}
+
+/// §7.4 with the chamber volume moving with the piston: `C = (V0 + A·Xm)/B` reads the piston
+/// position through a displacement signal, and the pressure state obeys the book's
+/// `dPa/dt = B/V(Xm)·(Qs − Qa)`.
+#[test]
+fn modulated_chamber_capacitance_gives_b_over_v_of_x() {
+    let mut f = fixtures::cylinder_load();
+    f.param("V0", 2.5e-4).param("B", 1.4e9);
+    let ca = f.graph.element_by_name("Ca").unwrap();
+    let law = f.graph.exprs.parse("(V0 + A*Xm)/B").unwrap();
+    let element = f.graph.element_mut(ca).unwrap();
+    element.law = Some(Law::Capacitance(law));
+    element.modulated = true;
+    let b6 = f.graph.bond_by_name("b6").unwrap();
+    f.graph
+        .add_signal(Signal { name: "Xm".into(), source: SignalSource::Displacement(b6), target: ca })
+        .unwrap();
+    let f = {
+        // `Ca` is now an expression, not a parameter: drop the parameter by rebuilding the graph.
+        let mut g = f;
+        let json = serde_json::to_value(&g.graph).unwrap();
+        let mut json = json;
+        json["parameters"].as_object_mut().unwrap().remove("Ca");
+        g.graph = serde_json::from_value(json).unwrap();
+        g
+    };
+    let m = model(&f);
+    assert_eq!(m.state_names(), ["Xm_dot", "Pa", "Xm"]);
+    assert_eq!(m.states[2].kind, StateKind::Displacement);
+    let mut rng = Rng::new(14);
+    for _ in 0..50 {
+        let (v, pa, x, qs) = (rng.uniform(-0.5, 0.5), rng.uniform(0.0, 2e7), rng.uniform(0.0, 0.2), rng.uniform(0.0, 1e-3));
+        let at = point(&m, &[("Xm_dot", v), ("Pa", pa), ("Xm", x), ("Qs", qs)]);
+        let p = |n: &str| at[n];
+        let volume = p("V0") + p("A") * x;
+        assert!(close(rate(&m, "Pa", &at), p("B") / volume * (qs - p("A") * v), 1e-12));
+        assert!(close(rate(&m, "Xm", &at), v, 1e-12));
+    }
+}
+
+/// Two masses rigidly coupled through a TF, the second with viscous friction: the second
+/// inertia is in derivative causality (stroke at its 1-junction).
+fn two_inertias_through_tf() -> Fixture {
+    let mut f = Fixture::new();
+    f.param("I1", 2.0).param("I2", 30.0).param("K", 0.1).param("b2", 4.0).input("F", "0");
+    f.law("Fin", EffortSource, Law::Source, "F")
+        .el("J1a", OneJunction)
+        .law("I1", Inertia, Law::Inertance, "I1")
+        .law("tf", Transformer, Law::Modulus, "K")
+        .el("J1b", OneJunction)
+        .law("I2", Inertia, Law::Inertance, "I2")
+        .law("R2", Resistor, Law::EffortOfFlow, "b2*v2");
+    f.bond("b1", "Fin", "J1a", "F", "v1", "J1a")
+        .bond("b2", "J1a", "I1", "F1", "v1", "I1")
+        .bond("b3", "J1a", "tf", "E1", "v1", "J1a")
+        .bond("b4", "tf", "J1b", "E2", "v2", "tf")
+        .bond("b5", "J1b", "I2", "F2", "v2", "J1b")
+        .bond("b6", "J1b", "R2", "Fr", "v2", "J1b");
+    f
+}
+
+/// Book TF convention: `E2 = K·E1`, `Q1 = K·Q2`, so `v2 = v1/K` and the force on the first mass
+/// is `E1 = E2/K`: the effective inertia on `v1` is `I1 + I2/K²` (the textbook `m1 + n²·m2`
+/// with `n = 1/K`), and the friction seen on `v1` is `b2/K²`.
+#[test]
+fn rigidly_coupled_inertias_give_one_state_with_the_effective_inertia() {
+    let set = two_inertias_through_tf().derive();
+    insta::assert_snapshot!(set.to_string(), @r"
+    source Fin:     F = F(t)
+    I1:             v1 = 1/I1 ∫ F1 dt + v1(0)
+    I2:             F2 = I2*dv2/dt
+    R2:             Fr = b2*v2
+    tf:             E1 = E2/K
+                    v2 = v1/K
+    1-junction J1a: F1 = F - E1
+    1-junction J1b: E2 = F2 + Fr
+
+    8 power variables, 8 equations
+    ");
+    let m = reduce(&set).unwrap();
+    assert_eq!(m.state_names(), ["v1"]);
+    assert_eq!(m.eliminations.len(), 1, "{:?}", m.eliminations);
+    let line = &m.eliminations[0];
+    assert!(line.starts_with("I2 is rigidly tied to I1 through TF tf: effective inertia "), "{line}");
+    assert!(line.ends_with(" on state v1"), "{line}");
+    let effective_text = &line["I2 is rigidly tied to I1 through TF tf: effective inertia ".len()..line.len() - " on state v1".len()];
+    let mut pool = expr::ExprPool::new();
+    let effective = pool.parse(effective_text).unwrap();
+    let mut rng = Rng::new(15);
+    for _ in 0..50 {
+        let (v1, force) = (rng.uniform(-2.0, 2.0), rng.uniform(-10.0, 10.0));
+        let (i1, i2, k, b2) = (rng.uniform(0.5, 5.0), rng.uniform(0.5, 50.0), rng.uniform(0.05, 3.0), rng.uniform(0.0, 5.0));
+        let at = point(&m, &[("v1", v1), ("F", force), ("I1", i1), ("I2", i2), ("K", k), ("b2", b2)]);
+        let inertia = i1 + i2 / (k * k);
+        assert!(close(rate(&m, "v1", &at), (force - b2 * v1 / (k * k)) / inertia, 1e-12));
+        assert!(close(pool.eval_map(effective, &at).unwrap(), inertia, 1e-12));
+        // The eliminated inertia's effort is I2·dv2/dt with dv2/dt = (dv1/dt)/K.
+        let f2 = eval(&m, m.output("F2").unwrap().value, &at);
+        assert!(close(f2, i2 * rate(&m, "v1", &at) / k, 1e-12));
+    }
+}
+
+/// Two capacitances on one 0-junction: the second is in derivative causality and the state
+/// sees `C1 + C2`.
+#[test]
+fn parallel_capacitances_add() {
+    let mut f = Fixture::new();
+    f.param("C1", 1e-12).param("C2", 3e-12).input("Q", "0");
+    f.law("Qin", FlowSource, Law::Source, "Q")
+        .el("J0", ZeroJunction)
+        .law("C1", Capacitor, Law::Capacitance, "C1")
+        .law("C2", Capacitor, Law::Capacitance, "C2");
+    f.bond("b1", "Qin", "J0", "P", "Q", "Qin")
+        .bond("b2", "J0", "C1", "P", "Q1", "J0")
+        .bond("b3", "J0", "C2", "P", "Q2", "C2");
+    let m = model(&f);
+    assert_eq!(m.state_names(), ["P"]);
+    assert_eq!(m.eliminations.len(), 1);
+    assert!(m.eliminations[0].starts_with("C2 is rigidly tied to C1: effective capacitance "), "{}", m.eliminations[0]);
+    let at = point(&m, &[("P", 1e6), ("Q", 2e-4)]);
+    assert!(close(rate(&m, "P", &at), 2e-4 / 4e-12, 1e-12));
+}
+
+/// Resistors only between junctions: Se → 1-junction with R1 → 0-junction with R2 and R3 to
+/// ground, no storage. SCAP leaves a loop (`q1 → e1 → e0 → q2 → q1`); it is linear and solved.
+fn resistor_divider() -> Fixture {
+    let mut f = Fixture::new();
+    f.param("E", 10.0).param("R1", 3.0).param("R2", 6.0).param("R3", 2.0);
+    f.law("Se", EffortSource, Law::Source, "E")
+        .el("J1", OneJunction)
+        .law("R1", Resistor, Law::FlowOfEffort, "e1/R1")
+        .el("J0", ZeroJunction)
+        .law("R2", Resistor, Law::EffortOfFlow, "R2*q2")
+        .law("R3", Resistor, Law::FlowOfEffort, "e0/R3");
+    f.bond("b1", "Se", "J1", "E", "q1", "J1")
+        .bond("b2", "J1", "R1", "e1", "q1", "R1")
+        .bond("b3", "J1", "J0", "e0", "q1", "J1")
+        .bond("b4", "J0", "R2", "e0", "q2", "J0")
+        .bond("b5", "J0", "R3", "e0", "q3", "R3");
+    f
+}
+
+#[test]
+fn linear_algebraic_loop_is_solved_symbolically() {
+    let m = model(&resistor_divider());
+    assert!(m.states.is_empty() && m.implicit.is_empty());
+    assert_eq!(m.algebraic_loops.len(), 1, "{:?}", m.algebraic_loops);
+    assert!(m.algebraic_loops[0].starts_with("linear algebraic loop in "), "{}", m.algebraic_loops[0]);
+    let mut rng = Rng::new(16);
+    for _ in 0..50 {
+        let (e, r1, r2, r3) = (rng.uniform(-10.0, 10.0), rng.uniform(0.1, 10.0), rng.uniform(0.1, 10.0), rng.uniform(0.1, 10.0));
+        let at = point(&m, &[("E", e), ("R1", r1), ("R2", r2), ("R3", r3)]);
+        // By hand: R2 ∥ R3 in series with R1.
+        let parallel = r2 * r3 / (r2 + r3);
+        let q1 = e / (r1 + parallel);
+        let e0 = q1 * parallel;
+        let out = |n: &str| eval(&m, m.output(n).unwrap().value, &at);
+        assert!(close(out("q1"), q1, 1e-10));
+        assert!(close(out("e0"), e0, 1e-10));
+        assert!(close(out("e1"), e - e0, 1e-10));
+        assert!(close(out("q2"), e0 / r2, 1e-10));
+        assert!(close(out("q3"), e0 / r3, 1e-10));
+    }
+}
+
+/// Two orifices in series with no volume between: Se → 1-junction with R1 (`q = K1·ssqrt(dp1)`)
+/// → 0-junction with R2 (`q2 = K2·ssqrt(p0)`, whose causality wants `p0` from `q2`).
+fn series_orifices() -> Fixture {
+    let mut f = Fixture::new();
+    f.param("Ps", 1e7).param("K1", 2e-5).param("K2", 3e-5);
+    f.law("Se", EffortSource, Law::Source, "Ps")
+        .el("J1", OneJunction)
+        .law("R1", Resistor, Law::FlowOfEffort, "K1*ssqrt(dp1)")
+        .el("J0", ZeroJunction)
+        .law("R2", Resistor, Law::FlowOfEffort, "K2*ssqrt(p0)");
+    f.bond("b1", "Se", "J1", "Ps", "q", "J1")
+        .bond("b2", "J1", "R1", "dp1", "q", "R1")
+        .bond("b3", "J1", "J0", "p0", "q", "J1")
+        .bond("b4", "J0", "R2", "p0", "q2", "J0");
+    f
+}
+
+#[test]
+fn nonlinear_loop_is_kept_implicit_with_a_correct_jacobian() {
+    let set = series_orifices().derive();
+    assert!(set.to_string().contains("R2:            q2 = K2*ssqrt(p0)    (implicit: solved numerically for p0)"), "{set}");
+    let m = reduce(&set).unwrap();
+    assert_eq!(m.implicit.len(), 1);
+    assert!(m.algebraic_loops[0].starts_with("nonlinear algebraic loop in "), "{}", m.algebraic_loops[0]);
+    let block = &m.implicit[0];
+    let mut unknowns = block.unknowns.clone();
+    unknowns.sort();
+    assert_eq!(unknowns, ["dp1", "p0", "q", "q2"]);
+    // ∂g/∂z against central differences, at random points away from the kinks of ssqrt.
+    let n = block.unknowns.len();
+    let dense = block.jacobian.dense();
+    let mut rng = Rng::new(17);
+    for _ in 0..20 {
+        let mut at = point(&m, &[]);
+        for u in &block.unknowns {
+            at.insert(u.clone(), rng.uniform(1e5, 5e6));
+        }
+        for (j, u) in block.unknowns.iter().enumerate() {
+            let h = 1e-6 * at[u].abs();
+            let mut plus = at.clone();
+            let mut minus = at.clone();
+            *plus.get_mut(u).unwrap() += h;
+            *minus.get_mut(u).unwrap() -= h;
+            for i in 0..n {
+                let fd = (eval(&m, block.residuals[i], &plus) - eval(&m, block.residuals[i], &minus)) / (2.0 * h);
+                let exact = eval(&m, dense[i * n + j], &at);
+                assert!(close(exact, fd, 1e-5), "∂g{i}/∂{u}: {exact} vs {fd}");
+            }
+        }
+    }
+    // Newton with that Jacobian finds the hand solution p0 = Ps·K1²/(K1² + K2²).
+    let mut at = point(&m, &[]);
+    for (u, g) in block.unknowns.iter().zip([1e6, 1e6, 1e6, 1e6]) {
+        at.insert(u.clone(), g * if u.starts_with('q') { 1e-8 } else { 1.0 });
+    }
+    for _ in 0..60 {
+        let g: Vec<f64> = block.residuals.iter().map(|r| eval(&m, *r, &at)).collect();
+        let jac: Vec<f64> = dense.iter().map(|d| eval(&m, *d, &at)).collect();
+        let step = solve_dense(jac, g, n);
+        for (u, s) in block.unknowns.iter().zip(step) {
+            *at.get_mut(u).unwrap() -= s;
+        }
+    }
+    let (ps, k1, k2) = (1e7, 2e-5, 3e-5);
+    let p0 = ps * k1 * k1 / (k1 * k1 + k2 * k2);
+    assert!(close(at["p0"], p0, 1e-9), "{} vs {p0}", at["p0"]);
+    assert!(close(eval(&m, m.output("q").unwrap().value, &at), k2 * p0.sqrt(), 1e-9));
+}
+
+/// Solve `a·x = b` by Gaussian elimination with partial pivoting (test helper).
+fn solve_dense(mut a: Vec<f64>, mut b: Vec<f64>, n: usize) -> Vec<f64> {
+    for k in 0..n {
+        let p = (k..n).max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs())).unwrap();
+        for j in 0..n {
+            a.swap(k * n + j, p * n + j);
+        }
+        b.swap(k, p);
+        for r in k + 1..n {
+            let f = a[r * n + k] / a[k * n + k];
+            for j in k..n {
+                a[r * n + j] -= f * a[k * n + j];
+            }
+            b[r] -= f * b[k];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for k in (0..n).rev() {
+        let s: f64 = (k + 1..n).map(|j| a[k * n + j] * x[j]).sum();
+        x[k] = (b[k] - s) / a[k * n + k];
+    }
+    x
+}
+
+/// `∂f/∂x` of the Fig. 5.12d model (with the position state) against central differences.
+#[test]
+fn valve_cylinder_load_jacobian_matches_finite_differences() {
+    let config = DeriveConfig {
+        positions: vec![PositionRequest { element: "Im".into(), name: "Xm".into() }],
+    };
+    let m = reduce(&fixtures::valve_cylinder_load().derive_with(&config)).unwrap();
+    let n = m.states.len();
+    assert_eq!(n, 3);
+    // Structure: dv/dt reads v and Pa, dPa/dt reads v and Pa, dXm/dt reads v.
+    assert_eq!(m.jacobian.pattern, [(0, 0), (0, 1), (1, 0), (1, 1), (2, 0)]);
+    let dense = m.jacobian.dense();
+    let mut rng = Rng::new(18);
+    for _ in 0..30 {
+        let values = [("Xm_dot", rng.uniform(-0.5, 0.5)), ("Pa", rng.uniform(1e6, 1.2e7)), ("Xm", rng.uniform(0.0, 0.1)), ("xv", rng.uniform(-2e-3, 2e-3))];
+        let at = point(&m, &values);
+        for (j, s) in m.states.iter().enumerate() {
+            let h = 1e-6 * at[&s.name].abs().max(1e-3);
+            let mut plus = at.clone();
+            let mut minus = at.clone();
+            *plus.get_mut(&s.name).unwrap() += h;
+            *minus.get_mut(&s.name).unwrap() -= h;
+            for i in 0..n {
+                let fd = (eval(&m, m.rhs[i], &plus) - eval(&m, m.rhs[i], &minus)) / (2.0 * h);
+                let exact = eval(&m, dense[i * n + j], &at);
+                assert!(close(exact, fd, 1e-6), "∂f{i}/∂{}: {exact} vs {fd}", s.name);
+            }
+        }
+    }
+}
+
+#[test]
+fn initial_values_default_to_zero_and_can_be_overridden() {
+    let set = fixtures::valve_cylinder_load().derive();
+    let config = crate::ReduceConfig {
+        initial: [("Pa".to_string(), 5e6)].into(),
+        ..Default::default()
+    };
+    let m = crate::reduce_with(&set, &config).unwrap();
+    assert_eq!(m.states[0].initial, 0.0);
+    assert_eq!(m.states[1].initial, 5e6);
+    let config = crate::ReduceConfig {
+        initial: [("Px".to_string(), 1.0)].into(),
+        ..Default::default()
+    };
+    let err = crate::reduce_with(&set, &config).unwrap_err();
+    assert_eq!(err.to_string(), "no state `Px` to give an initial value");
+}
+
+#[test]
+fn zz_print_models() {
+    for f in [fixtures::valve_cylinder_load(), fixtures::induction_motor(), fixtures::detailed_cylinder(), resistor_divider(), series_orifices(), two_inertias_through_tf(), mass_spring_damper()] {
+        let m = model(&f);
+        eprintln!("-----\n{m}");
+        for o in &m.outputs { eprintln!("  {} = {}", o.name, m.pool.display(o.value)); }
+        for (k, (r, c)) in m.jacobian.pattern.iter().enumerate() { eprintln!("  J[{r},{c}] = {}", m.pool.display(m.jacobian.values[k])); }
+        eprintln!("  order {:?}", m.execution_order);
+    }
+}

@@ -1,0 +1,234 @@
+//! Diagnostics: what is wrong with a model, where, and what to try.
+
+use crate::span::{Location, Source, Span};
+use std::fmt;
+
+/// One problem in a model file, with its position and, where there is one, the element at fault.
+///
+/// Displayed like a compiler message:
+/// ```text
+/// examples/bad.hbm:7:31: error: unknown name `Kx` in the law of R `Rv` (known: A, B, …)
+///    |
+///  7 | R  Rv  prefers conductance  Qs = Kx*Xv*ssqrt(dPv)
+///    |                                  ^^
+///    = help: did you mean `K`?
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Diagnostic {
+    /// The file the model came from, as given to [`parse`](crate::parse) or [`load`](crate::load).
+    pub path: String,
+    /// Line, column and the source line, when the problem has a position in a text file.
+    pub location: Option<Location>,
+    /// The element at fault, when there is one.
+    pub element: Option<String>,
+    /// What is wrong (lowercase, no full stop).
+    pub message: String,
+    /// What to try.
+    pub help: Option<String>,
+}
+
+impl Diagnostic {
+    /// A diagnostic at `span` of `source`.
+    pub fn new(source: &Source, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            path: source.path.clone(),
+            location: source.locate(span),
+            element: None,
+            message: message.into(),
+            help: None,
+        }
+    }
+
+    /// The same diagnostic naming the element at fault.
+    pub fn with_element(mut self, element: impl Into<String>) -> Diagnostic {
+        self.element = Some(element.into());
+        self
+    }
+
+    /// The same diagnostic with a hint of what to try.
+    pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// The 1-based line, if known.
+    pub fn line(&self) -> Option<usize> {
+        self.location.as_ref().map(|l| l.line)
+    }
+
+    /// The 1-based column, if known.
+    pub fn column(&self) -> Option<usize> {
+        self.location.as_ref().map(|l| l.column)
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let Some(loc) = &self.location else {
+            write!(f, "{}: error: {}", self.path, self.message)?;
+            if let Some(help) = &self.help {
+                write!(f, "\n  = help: {help}")?;
+            }
+            return Ok(());
+        };
+        writeln!(
+            f,
+            "{}:{}:{}: error: {}",
+            self.path, loc.line, loc.column, self.message
+        )?;
+        let number = loc.line.to_string();
+        let gutter = " ".repeat(number.len());
+        // Tabs become single spaces so the caret lines up with the char column.
+        let text = loc.line_text.replace('\t', " ");
+        writeln!(f, "{gutter} |")?;
+        writeln!(f, "{number} | {text}")?;
+        write!(
+            f,
+            "{gutter} | {}{}",
+            " ".repeat(loc.column - 1),
+            "^".repeat(loc.width)
+        )?;
+        if let Some(help) = &self.help {
+            write!(f, "\n{gutter} = help: {help}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Every diagnostic found in one pass over a model, in source order; the crate's error type.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub struct Diagnostics(pub Vec<Diagnostic>);
+
+impl Diagnostics {
+    /// The diagnostics as a slice.
+    pub fn as_slice(&self) -> &[Diagnostic] {
+        &self.0
+    }
+
+    /// How many there are.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Iterate over the diagnostics.
+    pub fn iter(&self) -> std::slice::Iter<'_, Diagnostic> {
+        self.0.iter()
+    }
+
+    /// Sort by position (diagnostics without one last), keeping the order of equal positions.
+    pub(crate) fn sorted(mut self) -> Diagnostics {
+        self.0.sort_by_key(|d| {
+            d.location
+                .as_ref()
+                .map_or((usize::MAX, usize::MAX), |l| (l.line, l.column))
+        });
+        self
+    }
+}
+
+impl fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str("\n\n")?;
+            }
+            write!(f, "{d}")?;
+        }
+        Ok(())
+    }
+}
+
+impl IntoIterator for Diagnostics {
+    type Item = Diagnostic;
+    type IntoIter = std::vec::IntoIter<Diagnostic>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.into_iter()
+    }
+}
+
+impl<'a> IntoIterator for &'a Diagnostics {
+    type Item = &'a Diagnostic;
+    type IntoIter = std::slice::Iter<'a, Diagnostic>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+/// Collects diagnostics against one source.
+pub(crate) struct Sink<'a> {
+    pub(crate) source: &'a Source,
+    pub(crate) diagnostics: Vec<Diagnostic>,
+}
+
+impl<'a> Sink<'a> {
+    pub(crate) fn new(source: &'a Source) -> Sink<'a> {
+        Sink {
+            source,
+            diagnostics: Vec::new(),
+        }
+    }
+
+    /// Record a diagnostic and return it for decoration.
+    pub(crate) fn error(&mut self, span: Span, message: impl Into<String>) -> &mut Diagnostic {
+        self.diagnostics
+            .push(Diagnostic::new(self.source, span, message));
+        let last = self.diagnostics.len() - 1;
+        &mut self.diagnostics[last]
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.diagnostics.is_empty()
+    }
+
+    pub(crate) fn finish(self) -> Result<(), Diagnostics> {
+        if self.diagnostics.is_empty() {
+            Ok(())
+        } else {
+            Err(Diagnostics(self.diagnostics).sorted())
+        }
+    }
+}
+
+/// Decorators for a diagnostic just recorded in a [`Sink`].
+pub(crate) trait Decorate {
+    fn element(&mut self, element: &str) -> &mut Self;
+    fn help(&mut self, help: impl Into<String>) -> &mut Self;
+}
+
+impl Decorate for Diagnostic {
+    fn element(&mut self, element: &str) -> &mut Self {
+        self.element = Some(element.to_string());
+        self
+    }
+
+    fn help(&mut self, help: impl Into<String>) -> &mut Self {
+        self.help = Some(help.into());
+        self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_shows_position_line_and_caret() {
+        let source = Source::new("m.hbm", "param A = 1 m\nR\tRv Q = Kx*dP\n");
+        let d = Diagnostic::new(&source, Span::new(23, 25), "unknown name `Kx`")
+            .with_element("Rv")
+            .with_help("did you mean `K`?");
+        assert_eq!(
+            d.to_string(),
+            "m.hbm:2:10: error: unknown name `Kx`\n  |\n2 | R Rv Q = Kx*dP\n  |          ^^\n  = help: did you mean `K`?"
+        );
+        let d = Diagnostic::new(&Source::default(), Span::NONE, "no location");
+        assert_eq!(d.to_string(), ": error: no location");
+    }
+}

@@ -1,0 +1,450 @@
+//! The parsed model document: plain data, exactly what the file says, serialisable to JSON.
+//!
+//! Nothing here is resolved or converted: names are strings, numbers keep the unit they were
+//! written in, laws are expression text. [`Model::to_bond_graph`] does the resolving.
+
+use crate::span::{Source, Span};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// A model file, parsed: title, parameters, inputs, tables, elements, bonds and signals.
+///
+/// Serialises to the JSON form of the format (see `docs/model-format.md`); spans and the
+/// source are skipped, and equality ignores them, so
+/// `Model::from_json(&model.to_json())` equals `model`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// The model's title (`title …`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub title: Option<String>,
+    /// Parameters with a value (`param SP = 14 MPa`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<ParamDecl>,
+    /// Derived parameters, in order (`param Ca = V0/B`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub derived: Vec<DerivedDecl>,
+    /// Inputs: functions of time (`input Xv = ramp(…)`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<InputDecl>,
+    /// Tables laws may call (`table Cd = […]`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tables: Vec<TableDecl>,
+    /// Elements, in declaration order (inline junctions `1:J1` where first used).
+    #[serde(default)]
+    pub elements: Vec<ElementDecl>,
+    /// Power bonds, one per link of each `bond` chain, in file order.
+    #[serde(default)]
+    pub bonds: Vec<BondDecl>,
+    /// Signal (activated) bonds, one per target.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub signals: Vec<SignalDecl>,
+    /// Where the model came from (never serialised).
+    #[serde(skip)]
+    pub source: Source,
+}
+
+/// A number with the unit it was written in: `14 MPa`, `2.2e-5 m^3/s/Pa^0.5`, `0.5`.
+///
+/// Serialised as the string `"14 MPa"`, exactly as in a model file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantity {
+    /// The number as written (not converted to SI).
+    pub value: f64,
+    /// The unit text as written; empty for a plain number.
+    pub unit: String,
+    /// The number and unit in the source.
+    pub span: Span,
+    /// The unit alone in the source.
+    pub unit_span: Span,
+}
+
+impl Quantity {
+    /// `value` in `unit`, with no location.
+    pub fn new(value: f64, unit: impl Into<String>) -> Quantity {
+        Quantity {
+            value,
+            unit: unit.into(),
+            span: Span::NONE,
+            unit_span: Span::NONE,
+        }
+    }
+
+    /// Parse quantity text: a number, then optionally whitespace and a unit.
+    pub fn parse(text: &str) -> Result<Quantity, String> {
+        let mut cursor = crate::lexer::Cursor::new(text, 0, text.len());
+        cursor.skip_ws();
+        let quantity = cursor.quantity().ok_or_else(|| {
+            format!("expected a number with an optional unit, such as `14 MPa`, found `{text}`")
+        })?;
+        cursor.skip_ws();
+        if !cursor.at_end() {
+            return Err(format!(
+                "unexpected `{}` after the quantity `{}`",
+                cursor.rest().0,
+                quantity
+            ));
+        }
+        Ok(quantity.without_spans())
+    }
+
+    fn without_spans(mut self) -> Quantity {
+        self.span = Span::NONE;
+        self.unit_span = Span::NONE;
+        self
+    }
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let magnitude = self.value.abs();
+        if magnitude != 0.0 && !(1e-3..1e6).contains(&magnitude) {
+            write!(f, "{:e}", self.value)?;
+        } else {
+            write!(f, "{}", self.value)?;
+        }
+        if !self.unit.is_empty() {
+            write!(f, " {}", self.unit)?;
+        }
+        Ok(())
+    }
+}
+
+impl Serialize for Quantity {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Quantity {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        Quantity::parse(&text).map_err(serde::de::Error::custom)
+    }
+}
+
+/// `param NAME = QUANTITY`: a named parameter and its default value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamDecl {
+    /// The name laws use.
+    pub name: String,
+    /// The default value (sweeps override it at run time).
+    pub value: Quantity,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+}
+
+/// `param NAME = EXPR`: a parameter computed from other parameters (`Ca = V0/B`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DerivedDecl {
+    /// The name laws use.
+    pub name: String,
+    /// The defining expression, over parameters and earlier derived parameters (SI numbers).
+    pub expr: String,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The expression text in the source.
+    #[serde(skip)]
+    pub expr_span: Span,
+}
+
+/// `input NAME = FUNCTION(…)`: a named function of time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputDecl {
+    /// The name laws use.
+    pub name: String,
+    /// The function of time.
+    pub function: InputFunction,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The function name (`ramp`) in the source.
+    #[serde(skip)]
+    pub function_span: Span,
+}
+
+/// The function of time behind an input. Omitted arguments take the defaults shown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", deny_unknown_fields)]
+pub enum InputFunction {
+    /// `step(at: 0 s, from: 0, to: …)`: `from` before `at`, `to` from `at` on.
+    Step {
+        /// When it steps (default 0 s).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<Quantity>,
+        /// The value before (default 0 in the unit of `to`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        from: Option<Quantity>,
+        /// The value after.
+        to: Quantity,
+    },
+    /// `ramp(at: 0 s, over: …, from: 0, to: …)`: `from` before `at`, linear to `to` at
+    /// `at + over`, then `to`.
+    Ramp {
+        /// When it starts (default 0 s).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        at: Option<Quantity>,
+        /// How long it takes.
+        over: Quantity,
+        /// The starting value (default 0 in the unit of `to`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        from: Option<Quantity>,
+        /// The final value.
+        to: Quantity,
+    },
+    /// `sine(amplitude: …, frequency: …, phase: 0 rad, offset: 0)`:
+    /// `offset + amplitude·sin(2π·frequency·t + phase)`.
+    Sine {
+        /// The amplitude.
+        amplitude: Quantity,
+        /// The frequency in cycles per time (`Hz`).
+        frequency: Quantity,
+        /// The phase at `t = 0` (default 0 rad).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        phase: Option<Quantity>,
+        /// The mean value (default 0 in the unit of `amplitude`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        offset: Option<Quantity>,
+    },
+    /// `table [t1: y1, t2: y2, …]`: linear interpolation in time, held at the ends.
+    Table(Vec<Point>),
+}
+
+/// One point `x: y` of a table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Point(pub Quantity, pub Quantity);
+
+/// `table NAME = [x1: y1, …]`: a function of one argument laws call as `NAME(x)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TableDecl {
+    /// The name laws call.
+    pub name: String,
+    /// The points, x strictly increasing.
+    pub points: Vec<Point>,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+}
+
+/// `KIND NAME [prefers …] [LAW]`: one element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElementDecl {
+    /// The bond-graph symbol as written (`R`, `MTF`, `SP`, `0`); see
+    /// [`graph::ElementKind::from_symbol`].
+    pub kind: String,
+    /// The element's unique name.
+    pub name: String,
+    /// The preferred causal form of an R, where the physics has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prefers: Option<Preference>,
+    /// The constitutive law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<LawDecl>,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The kind symbol in the source.
+    #[serde(skip)]
+    pub kind_span: Span,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The `prefers …` clause in the source.
+    #[serde(skip)]
+    pub prefers_span: Span,
+}
+
+/// The preferred causal form of an R element (book §5.4.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preference {
+    /// `prefers conductance`: flow = φ(effort), the stroke at the R (a valve orifice).
+    Conductance,
+    /// `prefers resistance`: effort = φ(flow), the stroke at the junction (motor slip).
+    Resistance,
+}
+
+impl Preference {
+    /// The word used in model files.
+    pub fn word(self) -> &'static str {
+        match self {
+            Preference::Conductance => "conductance",
+            Preference::Resistance => "resistance",
+        }
+    }
+}
+
+/// `OBJECT = EXPR`: a law, its object (left-hand side) naming its form.
+///
+/// Objects: `effort`/`flow` (or the bond's variable names) for sources; the bond's effort or
+/// flow name (or `e`/`f`) for R; `C` or the effort name for C; `I` or the flow name for I;
+/// `modulus` for TF, GY, MTF and MGY.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawDecl {
+    /// The left-hand side.
+    pub object: String,
+    /// The right-hand side, expression text (SI numbers).
+    pub expr: String,
+    /// The object in the source.
+    #[serde(skip)]
+    pub object_span: Span,
+    /// The expression text in the source; expression error offsets are relative to it.
+    #[serde(skip)]
+    pub expr_span: Span,
+}
+
+/// One power bond, from → to in the power direction (the half-arrow at `to`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BondDecl {
+    /// The bond's name; `b<n>` (n = 1-based position among all bonds) when omitted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// The element power leaves.
+    pub from: String,
+    /// The element power enters.
+    pub to: String,
+    /// The effort variable's name, if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<String>,
+    /// The flow variable's name, if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow: Option<String>,
+    /// The `from` name in the source.
+    #[serde(skip)]
+    pub from_span: Span,
+    /// The `to` name in the source.
+    #[serde(skip)]
+    pub to_span: Span,
+    /// The bond name in the source (or the link, when unnamed).
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The effort name in the source.
+    #[serde(skip)]
+    pub effort_span: Span,
+    /// The flow name in the source.
+    #[serde(skip)]
+    pub flow_span: Span,
+}
+
+/// `signal NAME = VARIABLE of SOURCE -> TARGET`: one variable carried, without power, into a
+/// modulated element.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SignalDecl {
+    /// The name the target's law uses.
+    pub name: String,
+    /// Where the variable comes from.
+    pub of: SignalOf,
+    /// The modulated element.
+    pub to: String,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The source bond or junction name in the source.
+    #[serde(skip)]
+    pub of_span: Span,
+    /// The target name in the source.
+    #[serde(skip)]
+    pub to_span: Span,
+}
+
+/// The variable a signal carries, named by a bond or a junction.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalOf {
+    /// `effort of b4`, or `effort of J0` for a 0-junction's common effort.
+    Effort(String),
+    /// `flow of b4`, or `flow of J1` for a 1-junction's common flow.
+    Flow(String),
+    /// `displacement of b8`: the time integral of the bond's flow (a piston position).
+    Displacement(String),
+    /// `momentum of b8`: the time integral of the bond's effort.
+    Momentum(String),
+}
+
+impl SignalOf {
+    /// The bond or junction named.
+    pub fn name(&self) -> &str {
+        match self {
+            SignalOf::Effort(n)
+            | SignalOf::Flow(n)
+            | SignalOf::Displacement(n)
+            | SignalOf::Momentum(n) => n,
+        }
+    }
+
+    /// The variable's word in model files.
+    pub fn word(&self) -> &'static str {
+        match self {
+            SignalOf::Effort(_) => "effort",
+            SignalOf::Flow(_) => "flow",
+            SignalOf::Displacement(_) => "displacement",
+            SignalOf::Momentum(_) => "momentum",
+        }
+    }
+}
+
+impl Model {
+    /// The model as pretty-printed JSON (the format's exact JSON equivalent).
+    pub fn to_json(&self) -> String {
+        // Serialising plain data with string keys cannot fail.
+        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+    }
+
+    /// Read a model from its JSON form; `path` names it in diagnostics.
+    pub fn from_json(path: &str, text: &str) -> Result<Model, crate::Diagnostics> {
+        let source = Source {
+            path: path.to_string(),
+            text: Some(text.to_string()),
+        };
+        match serde_json::from_str::<Model>(text) {
+            Ok(mut model) => {
+                model.source = Source {
+                    path: path.to_string(),
+                    text: None,
+                };
+                Ok(model)
+            }
+            Err(e) => Err(crate::Diagnostics(vec![json_diagnostic(&source, text, &e)])),
+        }
+    }
+}
+
+fn json_diagnostic(source: &Source, text: &str, e: &serde_json::Error) -> crate::Diagnostic {
+    // serde_json reports 1-based lines and columns (column 0 at the very start); find the byte.
+    let offset = text
+        .split_inclusive('\n')
+        .take(e.line().saturating_sub(1))
+        .map(str::len)
+        .sum::<usize>()
+        + e.column().saturating_sub(1);
+    let message = e.to_string();
+    // Drop serde_json's own " at line L column C" suffix: the position is shown already.
+    let message = match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message,
+    };
+    crate::Diagnostic::new(source, Span::new(offset, offset + 1), message)
+        .with_help("the JSON form is described in docs/model-format.md")
+}

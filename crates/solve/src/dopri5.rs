@@ -1,0 +1,246 @@
+//! Dormand–Prince 5(4): adaptive explicit Runge–Kutta, the default for non-stiff models.
+//!
+//! Follows Hairer's DOPRI5 (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–II.6): seven
+//! stages with FSAL (the last stage is the next step's first, so six evaluations per step), the
+//! PI step-size controller (`β = 0.04`, safety 0.9, step ratio in `[0.2, 10]`, no growth right
+//! after a rejection), Hairer's initial step, and the 4th-order continuous extension (Shampine's
+//! coefficients) for output and event location, built lazily only for steps that need it.
+
+use crate::error::Failure;
+use crate::rhs::Rhs;
+use crate::stepper::{Ctx, Stepper};
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// PI controller constants (Hairer's defaults).
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+const SAFE: f64 = 0.9;
+/// `1/fac1` and `1/fac2`: the step may shrink to 0.2·h and grow to 10·h.
+const FACC1: f64 = 1.0 / 0.2;
+const FACC2: f64 = 1.0 / 10.0;
+
+/// Dormand–Prince 5(4) with its work vectors (allocated once per solve).
+pub(crate) struct Dopri5 {
+    t: f64,
+    t_prev: f64,
+    h: f64,
+    h_last: f64,
+    facold: f64,
+    rejected: bool,
+    x: Vec<f64>,
+    x_prev: Vec<f64>,
+    /// Stages. After an accepted step `k[0]` is `f(t, x)` (the next step's first stage) and
+    /// `k[6]` is the accepted step's first stage, so the dense output can still be built.
+    k: [Vec<f64>; 7],
+    y1: Vec<f64>,
+    tmp: Vec<f64>,
+    /// Dense output coefficients `x_prev + θ(r1 + (1−θ)(r2 + θ(r3 + (1−θ) r4)))`.
+    r: [Vec<f64>; 4],
+    dense_ready: bool,
+}
+
+impl Dopri5 {
+    /// A Dormand–Prince integrator for `n` states.
+    pub(crate) fn new(n: usize) -> Self {
+        let v = || vec![0.0; n];
+        Self {
+            t: 0.0,
+            t_prev: 0.0,
+            h: 0.0,
+            h_last: 0.0,
+            facold: 1e-4,
+            rejected: false,
+            x: v(),
+            x_prev: v(),
+            k: std::array::from_fn(|_| v()),
+            y1: v(),
+            tmp: v(),
+            r: std::array::from_fn(|_| v()),
+            dense_ready: false,
+        }
+    }
+
+    /// The six new stages of a step of size `h` from `(t, x)`; leaves the 5th-order solution in
+    /// `y1`, `f(t + h, y1)` in `k[6]`, and returns the scaled error norm.
+    fn attempt<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64) -> Result<f64, Failure> {
+        let t = self.t;
+        let x = &self.x;
+        let y = &mut self.tmp;
+        let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+        for i in 0..x.len() {
+            y[i] = x[i] + h * A21 * k1[i];
+        }
+        ctx.eval(t + C2 * h, y, k2)?;
+        for i in 0..x.len() {
+            y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        ctx.eval(t + C3 * h, y, k3)?;
+        for i in 0..x.len() {
+            y[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        ctx.eval(t + C4 * h, y, k4)?;
+        for i in 0..x.len() {
+            y[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        ctx.eval(t + C5 * h, y, k5)?;
+        for i in 0..x.len() {
+            y[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        ctx.eval(t + h, y, k6)?;
+        let y1 = &mut self.y1;
+        for i in 0..x.len() {
+            y1[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        ctx.eval(t + h, y1, k7)?;
+        // The embedded error estimate, reusing `tmp`.
+        for i in 0..x.len() {
+            y[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
+        Ok(ctx.error_norm(y, x, y1))
+    }
+
+    /// Builds the dense output coefficients of the last accepted step.
+    fn prepare_dense(&mut self) {
+        let h = self.h_last;
+        // After acceptance k[0] holds f at the new point (stage 7) and k[6] the old first stage.
+        let [k7, _, k3, k4, k5, k6, k1] = &self.k;
+        let [r1, r2, r3, r4] = &mut self.r;
+        for i in 0..self.x.len() {
+            let ydiff = self.x[i] - self.x_prev[i];
+            let bspl = h * k1[i] - ydiff;
+            r1[i] = ydiff;
+            r2[i] = bspl;
+            r3[i] = ydiff - h * k7[i] - bspl;
+            r4[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        }
+        self.dense_ready = true;
+    }
+}
+
+impl Stepper for Dopri5 {
+    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+        self.t = t;
+        self.t_prev = t;
+        self.h_last = 0.0;
+        self.x.copy_from_slice(x);
+        self.x_prev.copy_from_slice(x);
+        ctx.eval(t, x, &mut self.k[0])?;
+        self.h = match ctx.settings.h0 {
+            Some(h0) => h0,
+            None => {
+                let [k1, k2, k3, ..] = &mut self.k;
+                ctx.initial_step(t, x, k1, (k2, k3), 5)?
+            }
+        };
+        self.facold = 1e-4;
+        self.rejected = false;
+        self.dense_ready = false;
+        Ok(())
+    }
+
+    fn step<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t_end: f64) -> Result<(), Failure> {
+        loop {
+            ctx.check_budget(self.t)?;
+            let mut h = self.h.min(ctx.settings.h_max);
+            if 0.1 * h <= self.t.abs() * f64::EPSILON {
+                return Err(Failure::StepTooSmall { t: self.t, h });
+            }
+            let last = self.t + 1.01 * h >= t_end;
+            if last {
+                h = t_end - self.t;
+            }
+            let err = self.attempt(ctx, h)?;
+            let fac11 = err.powf(EXPO1);
+            if err <= 1.0 {
+                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
+                let mut h_new = h / fac;
+                self.facold = err.max(1e-4);
+                if self.rejected {
+                    h_new = h_new.min(h);
+                }
+                self.rejected = false;
+                self.h = h_new.min(ctx.settings.h_max).max(ctx.settings.h_min);
+                self.h_last = h;
+                self.t_prev = self.t;
+                self.t = if last { t_end } else { self.t + h };
+                std::mem::swap(&mut self.x, &mut self.x_prev);
+                std::mem::swap(&mut self.x, &mut self.y1);
+                self.k.swap(0, 6);
+                self.dense_ready = false;
+                ctx.stats.steps_accepted += 1;
+                return Ctx::<R>::check_state(self.t, &self.x);
+            }
+            ctx.stats.steps_rejected += 1;
+            if h <= ctx.settings.h_min {
+                return Err(Failure::StepTooSmall { t: self.t, h });
+            }
+            let h_new = h / FACC1.min(fac11 / SAFE);
+            self.rejected = true;
+            self.h = h_new.max(ctx.settings.h_min);
+        }
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    fn t_prev(&self) -> f64 {
+        self.t_prev
+    }
+
+    fn interpolate(&mut self, t: f64, out: &mut [f64]) {
+        if self.h_last <= 0.0 {
+            out.copy_from_slice(&self.x);
+            return;
+        }
+        if !self.dense_ready {
+            self.prepare_dense();
+        }
+        let s = (t - self.t_prev) / self.h_last;
+        let s1 = 1.0 - s;
+        let [r1, r2, r3, r4] = &self.r;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.x_prev[i] + s * (r1[i] + s1 * (r2[i] + s * (r3[i] + s1 * r4[i])));
+        }
+    }
+}

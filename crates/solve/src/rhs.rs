@@ -1,0 +1,200 @@
+//! The one interface the integrators see: [`Rhs`], the right-hand side `dx/dt = f(t, x)`.
+
+use std::fmt;
+
+use crate::events::EventSpec;
+
+/// An error raised by a right-hand side while evaluating (for example a Newton iteration inside a
+/// compiled RHS that did not converge).
+///
+/// The message should name the equation or element that failed; the solver adds the time and the
+/// last good state when it turns this into a [`SolveError::Rhs`](crate::SolveError::Rhs).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RhsError {
+    message: String,
+}
+
+impl RhsError {
+    /// An error with this message (say what failed, e.g. "Newton did not converge on the loop of Rv").
+    pub fn new(message: impl Into<String>) -> Self {
+        Self { message: message.into() }
+    }
+
+    /// The message given by the right-hand side.
+    pub fn message(&self) -> &str {
+        &self.message
+    }
+}
+
+impl fmt::Display for RhsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for RhsError {}
+
+/// The right-hand side of `dx/dt = f(t, x)`: the only thing the integrators know about a model.
+///
+/// Only [`n_states`](Rhs::n_states) and [`eval`](Rhs::eval) are required.
+/// The other methods have defaults: no analytic Jacobian (the stiff method then differentiates
+/// numerically), not autonomous, no events, states named `x[0]`, `x[1]`, ….
+///
+/// The solver calls these methods through `&self`; a right-hand side that keeps scratch buffers or
+/// warm-start data between calls keeps them in a `Cell` or `RefCell` of its own.
+pub trait Rhs {
+    /// The number of states `n`; every slice passed in or out has this length.
+    fn n_states(&self) -> usize;
+
+    /// Writes `dx/dt = f(t, x)` into `dxdt`.
+    ///
+    /// Non-finite values written here stop the solve with
+    /// [`SolveError::NonFinite`](crate::SolveError::NonFinite) naming the state.
+    fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), RhsError>;
+
+    /// Writes the Jacobian `∂f/∂x` at `(t, x)` into `jac`, dense and row-major
+    /// (`jac[i * n + j] = ∂f_i/∂x_j`), or returns `None` (the default) when there is none.
+    ///
+    /// Without an analytic Jacobian the stiff method uses forward differences, one extra
+    /// evaluation per state, with the increment `√ε · max(|x_j|, largest |x_j| seen so far,
+    /// |h·f_j|, atol_j/rtol_j)` (at least `√ε · 1e-5`), which follows the state's own scale.
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), RhsError>> {
+        let _ = (t, x, jac);
+        None
+    }
+
+    /// `true` when `f` does not depend on `t` explicitly. The stiff method then skips the
+    /// numerical `∂f/∂t` (one evaluation per step). The default `false` is always safe.
+    fn is_autonomous(&self) -> bool {
+        false
+    }
+
+    /// The number of event (zero-crossing) functions; 0 by default.
+    fn n_events(&self) -> usize {
+        0
+    }
+
+    /// How event `index` triggers (direction) and what happens then (stop or restart).
+    /// Called once per solve for each index below [`n_events`](Rhs::n_events).
+    fn event_spec(&self, index: usize) -> EventSpec {
+        let _ = index;
+        EventSpec::default()
+    }
+
+    /// Writes the event functions `g(t, x)` into `g` (length [`n_events`](Rhs::n_events)).
+    /// An event happens where `g[i]` changes sign in the direction of its [`EventSpec`].
+    fn events(&self, t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
+        let _ = (t, x, g);
+        Ok(())
+    }
+
+    /// The names of the states, used in error messages and carried into the
+    /// [`Trajectory`](crate::Trajectory). Called once per solve, never in the integration loop.
+    fn state_names(&self) -> Vec<String> {
+        (0..self.n_states()).map(|i| format!("x[{i}]")).collect()
+    }
+}
+
+impl<R: Rhs + ?Sized> Rhs for &R {
+    fn n_states(&self) -> usize {
+        (**self).n_states()
+    }
+    fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), RhsError> {
+        (**self).eval(t, x, dxdt)
+    }
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), RhsError>> {
+        (**self).jacobian(t, x, jac)
+    }
+    fn is_autonomous(&self) -> bool {
+        (**self).is_autonomous()
+    }
+    fn n_events(&self) -> usize {
+        (**self).n_events()
+    }
+    fn event_spec(&self, index: usize) -> EventSpec {
+        (**self).event_spec(index)
+    }
+    fn events(&self, t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
+        (**self).events(t, x, g)
+    }
+    fn state_names(&self) -> Vec<String> {
+        (**self).state_names()
+    }
+}
+
+/// A right-hand side from a closure `|t, x, dxdt| …`, for tests, examples and hand-written models.
+///
+/// ```
+/// use solve::{FnRhs, Rhs};
+/// let decay = FnRhs::new(1, |_t, x: &[f64], dx: &mut [f64]| dx[0] = -x[0]).with_names(&["q"]);
+/// let mut dx = [0.0];
+/// decay.eval(0.0, &[2.0], &mut dx).unwrap();
+/// assert_eq!(dx[0], -2.0);
+/// assert_eq!(decay.state_names(), ["q"]);
+/// ```
+#[derive(Clone, Debug)]
+pub struct FnRhs<F> {
+    n: usize,
+    f: F,
+    names: Option<Vec<String>>,
+}
+
+impl<F: Fn(f64, &[f64], &mut [f64])> FnRhs<F> {
+    /// A right-hand side with `n` states computed by `f(t, x, dxdt)`.
+    pub fn new(n: usize, f: F) -> Self {
+        Self { n, f, names: None }
+    }
+
+    /// Names the states (for error messages and the trajectory); extra or missing names fall back
+    /// to `x[i]`.
+    #[must_use]
+    pub fn with_names(mut self, names: &[&str]) -> Self {
+        self.names = Some(names.iter().map(|s| (*s).to_owned()).collect());
+        self
+    }
+}
+
+impl<F: Fn(f64, &[f64], &mut [f64])> Rhs for FnRhs<F> {
+    fn n_states(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), RhsError> {
+        (self.f)(t, x, dxdt);
+        Ok(())
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        (0..self.n)
+            .map(|i| {
+                self.names
+                    .as_ref()
+                    .and_then(|names| names.get(i).cloned())
+                    .unwrap_or_else(|| format!("x[{i}]"))
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_names_and_partial_names() {
+        let rhs = FnRhs::new(3, |_, _: &[f64], _: &mut [f64]| {}).with_names(&["P"]);
+        assert_eq!(rhs.state_names(), ["P", "x[1]", "x[2]"]);
+        let by_ref: &dyn Rhs = &rhs;
+        assert_eq!(by_ref.n_states(), 3);
+        assert!(by_ref.jacobian(0.0, &[0.0; 3], &mut [0.0; 9]).is_none());
+        assert!(!by_ref.is_autonomous());
+    }
+
+    #[test]
+    fn rhs_error_keeps_its_message() {
+        let e = RhsError::new("Newton did not converge on the loop of Rv");
+        assert_eq!(e.to_string(), "Newton did not converge on the loop of Rv");
+        assert_eq!(e.message(), e.to_string());
+    }
+}

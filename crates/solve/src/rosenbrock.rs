@@ -1,0 +1,324 @@
+//! Rodas4: the stiff method. A linearly implicit (Rosenbrock) method of order 4 with an embedded
+//! order-3 error estimate, L-stable and stiffly accurate, after Hairer's RODAS (Hairer & Wanner,
+//! *Solving ODEs II*, §IV.7, coefficient set 1 of `rodas.f`).
+//!
+//! Each step evaluates the Jacobian once (analytic, or forward differences), factorises
+//! `I/(hγ) − J` once (nalgebra LU) and reuses that factorisation for all six stages; a rejected
+//! step keeps the Jacobian and refactorises with the new `h`. Non-autonomous models get `∂f/∂t`
+//! by a forward difference in `t`. Step control is Hairer's (ratio in `[0.2, 6]`, safety 0.9)
+//! with Gustafsson's predictive controller. Dense output is the method's own 3rd-order
+//! continuous extension.
+//!
+//! Stiff accuracy means the last stage is the solution and `u₆` is the error estimate, so the
+//! method damps infinitely stiff components completely, which is what a 1e-12 m³/Pa pump-chamber
+//! compliance beside a 1 s load needs.
+
+use crate::error::{Failure, Quantity, first_non_finite};
+use crate::linear::DenseLu;
+use crate::rhs::Rhs;
+use crate::stepper::{Ctx, Stepper};
+
+const GAMMA: f64 = 0.25;
+/// Stage times `c_i`.
+const C: [f64; 6] = [0.0, 0.386, 0.21, 0.63, 1.0, 1.0];
+/// `γ_i` (the sums of the `Γ` rows), multiplying `h·∂f/∂t`.
+const D: [f64; 6] = [0.25, -0.1043, 0.1035, -0.362_000_000_000_002_3e-1, 0.0, 0.0];
+/// `A` (row i: coefficients of `u_1 … u_{i−1}` in the stage point); row 6 is row 5 plus `u_5`.
+const A: [[f64; 5]; 6] = [
+    [0.0; 5],
+    [1.544, 0.0, 0.0, 0.0, 0.0],
+    [0.946_678_528_081_582_6, 0.255_701_169_898_328_4, 0.0, 0.0, 0.0],
+    [3.314_825_187_068_521, 2.896_124_015_972_201, 0.998_641_913_997_781_7, 0.0, 0.0],
+    [1.221_224_509_226_641, 6.019_134_481_288_629, 12.537_083_329_320_87, -0.687_886_036_105_895, 0.0],
+    [1.221_224_509_226_641, 6.019_134_481_288_629, 12.537_083_329_320_87, -0.687_886_036_105_895, 1.0],
+];
+/// `C` (row i: coefficients of `u_j/h` added to stage i's right-hand side).
+const CC: [[f64; 5]; 6] = [
+    [0.0; 5],
+    [-5.6688, 0.0, 0.0, 0.0, 0.0],
+    [-2.430_093_356_833_875, -0.206_359_915_709_191_5, 0.0, 0.0, 0.0],
+    [-0.107_352_905_815_137_5, -9.594_562_251_023_355, -20.470_286_148_096_16, 0.0, 0.0],
+    [7.496_443_313_967_647, -10.246_804_314_643_52, -33.999_903_528_199_05, 11.708_908_932_061_6, 0.0],
+    [8.083_246_795_921_522, -7.981_132_988_064_893, -31.521_594_328_743_71, 16.319_305_431_231_36, -6.058_818_238_834_054],
+];
+/// Dense output: `x(θ) = (1−θ)x₀ + θ(x₁ + (1−θ)(Σ D2_j u_j + θ Σ D3_j u_j))`.
+const D2: [f64; 5] = [10.126_235_083_445_86, -7.487_995_877_610_167, -34.800_918_615_557_47, -7.992_771_707_568_823, 1.025_137_723_295_662];
+const D3: [f64; 5] = [-0.676_280_339_280_125_3, 6.087_714_651_680_015, 16.430_843_208_924_78, 24.767_225_114_183_86, -6.594_389_125_716_872];
+
+const SAFE: f64 = 0.9;
+/// The step may grow to 6·h (`h/FAC_MIN`) and shrink to 0.2·h (`h/FAC_MAX`).
+const FAC_MIN: f64 = 1.0 / 6.0;
+const FAC_MAX: f64 = 5.0;
+/// Halvings of a step whose iteration matrix is singular before giving up (Hairer's 5).
+const MAX_SINGULAR: u32 = 5;
+
+/// Rodas4 with its work vectors and matrices (allocated once per solve).
+pub(crate) struct Rodas4 {
+    n: usize,
+    t: f64,
+    t_prev: f64,
+    h: f64,
+    h_last: f64,
+    x: Vec<f64>,
+    x_prev: Vec<f64>,
+    /// `f(t, x)`, `∂f/∂t` and the row-major Jacobian at the current point.
+    f0: Vec<f64>,
+    ft: Vec<f64>,
+    jac: Vec<f64>,
+    jac_fresh: bool,
+    lu: DenseLu,
+    /// Stage increments `u_1 … u_6`.
+    u: [Vec<f64>; 6],
+    y: Vec<f64>,
+    ynew: Vec<f64>,
+    dy: Vec<f64>,
+    /// Finite differences: perturbed state, its `f`, and the largest `|x_j|` seen.
+    fd_x: Vec<f64>,
+    fd_f: Vec<f64>,
+    seen: Vec<f64>,
+    /// Gustafsson's controller memory.
+    h_acc: f64,
+    err_acc: f64,
+    accepted: u64,
+    rejected: bool,
+    dense: [Vec<f64>; 2],
+    dense_ready: bool,
+}
+
+impl Rodas4 {
+    /// A Rodas4 integrator for `n` states.
+    pub(crate) fn new(n: usize) -> Self {
+        let v = || vec![0.0; n];
+        Self {
+            n,
+            t: 0.0,
+            t_prev: 0.0,
+            h: 0.0,
+            h_last: 0.0,
+            x: v(),
+            x_prev: v(),
+            f0: v(),
+            ft: v(),
+            jac: vec![0.0; n * n],
+            jac_fresh: false,
+            lu: DenseLu::new(n),
+            u: std::array::from_fn(|_| v()),
+            y: v(),
+            ynew: v(),
+            dy: v(),
+            fd_x: v(),
+            fd_f: v(),
+            seen: v(),
+            h_acc: 0.0,
+            err_acc: 1.0,
+            accepted: 0,
+            rejected: false,
+            dense: std::array::from_fn(|_| v()),
+            dense_ready: false,
+        }
+    }
+
+    /// `∂f/∂x` (analytic or forward differences) and, unless autonomous, `∂f/∂t` at `(t, x)`;
+    /// `f0 = f(t, x)` must already be current.
+    fn prepare_jacobian<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+        let (t, n) = (self.t, self.n);
+        ctx.stats.jacobian_calls += 1;
+        match ctx.rhs.jacobian(t, &self.x, &mut self.jac) {
+            Some(Err(e)) => return Err(Failure::Rhs { t, message: format!("Jacobian: {}", e.message()) }),
+            Some(Ok(())) => {
+                if let Some((k, value)) = first_non_finite(&self.jac) {
+                    return Err(Failure::NonFinite { t, quantity: Quantity::Jacobian(k / n, k % n), value });
+                }
+            }
+            None => self.difference_jacobian(ctx)?,
+        }
+        if !ctx.rhs.is_autonomous() {
+            let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
+            let t_delta = t + delta;
+            ctx.eval(t_delta, &self.x, &mut self.fd_f)?;
+            let delta = t_delta - t;
+            for ((ft, fd), f0) in self.ft.iter_mut().zip(&self.fd_f).zip(&self.f0) {
+                *ft = (fd - f0) / delta;
+            }
+        }
+        self.jac_fresh = true;
+        Ok(())
+    }
+
+    /// Forward-difference Jacobian, one evaluation per state (the increment is documented on
+    /// [`Rhs::jacobian`]).
+    fn difference_jacobian<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+        let (t, n) = (self.t, self.n);
+        let sqrt_eps = f64::EPSILON.sqrt();
+        self.fd_x.copy_from_slice(&self.x);
+        for j in 0..n {
+            let xj = self.x[j];
+            self.seen[j] = self.seen[j].max(xj.abs());
+            let floor = ctx.settings.atol[j] / ctx.settings.rtol[j];
+            let typical = self.seen[j].max((self.h * self.f0[j]).abs()).max(floor).max(1e-5);
+            let perturbed = xj + sqrt_eps * typical;
+            let delta = perturbed - xj;
+            self.fd_x[j] = perturbed;
+            ctx.eval(t, &self.fd_x, &mut self.fd_f)?;
+            self.fd_x[j] = xj;
+            for i in 0..n {
+                self.jac[i * n + j] = (self.fd_f[i] - self.f0[i]) / delta;
+            }
+        }
+        Ok(())
+    }
+
+    /// The six stages of a step of size `h` with the factorised matrix; returns the scaled error
+    /// norm, or `None` when a linear solve was numerically singular.
+    fn stages<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64) -> Result<Option<f64>, Failure> {
+        let autonomous = ctx.rhs.is_autonomous();
+        for i in 0..6 {
+            let (done, rest) = self.u.split_at_mut(i);
+            let ui = &mut rest[0];
+            let f = if i == 0 {
+                &self.f0
+            } else {
+                for (k, y) in self.y.iter_mut().enumerate() {
+                    *y = self.x[k] + done.iter().zip(&A[i]).map(|(u, a)| a * u[k]).sum::<f64>();
+                }
+                ctx.eval(self.t + C[i] * h, &self.y, &mut self.dy)?;
+                &self.dy
+            };
+            let hd = if autonomous { 0.0 } else { h * D[i] };
+            for k in 0..self.n {
+                let coupling: f64 = done.iter().zip(&CC[i]).map(|(u, c)| c * u[k]).sum();
+                ui[k] = f[k] + hd * self.ft[k] + coupling / h;
+            }
+            ctx.stats.linear_solves += 1;
+            if !self.lu.solve(ui) {
+                return Ok(None);
+            }
+        }
+        // The stiffly accurate solution: the last stage point plus u₆; u₆ is the error estimate.
+        for ((yn, y), u6) in self.ynew.iter_mut().zip(&self.y).zip(&self.u[5]) {
+            *yn = y + u6;
+        }
+        Ok(Some(ctx.error_norm(&self.u[5], &self.x, &self.ynew)))
+    }
+
+    /// Accepts the step of size `h` with error `err`: moves to the new point, chooses the next h.
+    fn accept<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64, err: f64, t_new: f64) -> Result<(), Failure> {
+        let mut fac = (err.powf(0.25) / SAFE).clamp(FAC_MIN, FAC_MAX);
+        self.accepted += 1;
+        if self.accepted > 1 {
+            let gus = (self.h_acc / h) * (err * err / self.err_acc).powf(0.25) / SAFE;
+            fac = fac.max(gus.clamp(FAC_MIN, FAC_MAX));
+        }
+        self.h_acc = h;
+        self.err_acc = err.max(1e-2);
+        let mut h_new = h / fac;
+        if self.rejected {
+            h_new = h_new.min(h);
+        }
+        self.rejected = false;
+        self.h = h_new.min(ctx.settings.h_max).max(ctx.settings.h_min);
+        self.h_last = h;
+        self.t_prev = self.t;
+        self.t = t_new;
+        std::mem::swap(&mut self.x, &mut self.x_prev);
+        std::mem::swap(&mut self.x, &mut self.ynew);
+        self.jac_fresh = false;
+        self.dense_ready = false;
+        ctx.stats.steps_accepted += 1;
+        Ctx::<R>::check_state(self.t, &self.x)
+    }
+}
+
+impl Stepper for Rodas4 {
+    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+        self.t = t;
+        self.t_prev = t;
+        self.h_last = 0.0;
+        self.x.copy_from_slice(x);
+        self.x_prev.copy_from_slice(x);
+        ctx.eval(t, x, &mut self.f0)?;
+        self.h = match ctx.settings.h0 {
+            Some(h0) => h0,
+            None => ctx.initial_step(t, x, &self.f0, (&mut self.fd_x, &mut self.fd_f), 4)?,
+        };
+        self.h_acc = self.h;
+        self.err_acc = 1.0;
+        self.accepted = 0;
+        self.rejected = false;
+        self.dense_ready = false;
+        self.prepare_jacobian(ctx)
+    }
+
+    fn step<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t_end: f64) -> Result<(), Failure> {
+        if !self.jac_fresh {
+            ctx.eval(self.t, &self.x, &mut self.f0)?;
+            self.prepare_jacobian(ctx)?;
+        }
+        let mut singular = 0;
+        loop {
+            ctx.check_budget(self.t)?;
+            let mut h = self.h.min(ctx.settings.h_max);
+            if 0.1 * h <= self.t.abs() * f64::EPSILON {
+                return Err(Failure::StepTooSmall { t: self.t, h });
+            }
+            let last = self.t + 1.0001 * h >= t_end;
+            if last {
+                h = t_end - self.t;
+            }
+            ctx.stats.lu_factorisations += 1;
+            let err = if self.lu.factor_shifted(1.0 / (h * GAMMA), &self.jac) { self.stages(ctx, h)? } else { None };
+            let Some(err) = err else {
+                singular += 1;
+                ctx.stats.steps_rejected += 1;
+                if singular >= MAX_SINGULAR {
+                    return Err(Failure::Singular { t: self.t, h });
+                }
+                self.h = 0.5 * h;
+                self.rejected = true;
+                continue;
+            };
+            if err <= 1.0 {
+                let t_new = if last { t_end } else { self.t + h };
+                return self.accept(ctx, h, err, t_new);
+            }
+            ctx.stats.steps_rejected += 1;
+            if h <= ctx.settings.h_min {
+                return Err(Failure::StepTooSmall { t: self.t, h });
+            }
+            self.rejected = true;
+            self.h = (h / (err.powf(0.25) / SAFE).clamp(FAC_MIN, FAC_MAX)).max(ctx.settings.h_min);
+        }
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    fn t_prev(&self) -> f64 {
+        self.t_prev
+    }
+
+    fn interpolate(&mut self, t: f64, out: &mut [f64]) {
+        if self.h_last <= 0.0 {
+            out.copy_from_slice(&self.x);
+            return;
+        }
+        if !self.dense_ready {
+            let [c2, c3] = &mut self.dense;
+            for k in 0..self.n {
+                c2[k] = self.u[..5].iter().zip(&D2).map(|(u, d)| d * u[k]).sum();
+                c3[k] = self.u[..5].iter().zip(&D3).map(|(u, d)| d * u[k]).sum();
+            }
+            self.dense_ready = true;
+        }
+        let s = (t - self.t_prev) / self.h_last;
+        let [c2, c3] = &self.dense;
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = (1.0 - s) * self.x_prev[k] + s * (self.x[k] + (1.0 - s) * (c2[k] + s * c3[k]));
+        }
+    }
+}

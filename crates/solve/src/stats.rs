@@ -1,0 +1,32 @@
+//! Work counters of one solve.
+
+use serde::{Deserialize, Serialize};
+
+/// What a solve cost: every counter covers the whole solve, restarts after events included.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Stats {
+    /// Evaluations of [`Rhs::eval`](crate::Rhs::eval), including those spent on initial step
+    /// selection, finite-difference Jacobians and `∂f/∂t`.
+    pub rhs_calls: u64,
+    /// Jacobian evaluations (analytic, or by finite differences when the RHS has none).
+    pub jacobian_calls: u64,
+    /// LU factorisations of the stiff method's iteration matrix `I/(hγ) − J`.
+    pub lu_factorisations: u64,
+    /// Triangular solves with a factorised iteration matrix (six per stiff step).
+    pub linear_solves: u64,
+    /// Steps accepted.
+    pub steps_accepted: u64,
+    /// Steps rejected by the error test (or retried after a singular iteration matrix).
+    pub steps_rejected: u64,
+    /// Evaluations of the event functions (once per step plus the root searches).
+    pub event_calls: u64,
+    /// Events located.
+    pub events: u64,
+}
+
+impl Stats {
+    /// Steps attempted: accepted plus rejected.
+    pub fn steps_attempted(&self) -> u64 {
+        self.steps_accepted + self.steps_rejected
+    }
+}

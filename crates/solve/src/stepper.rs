@@ -1,0 +1,127 @@
+//! What every integrator offers the driver ([`Stepper`]), the evaluation context they share
+//! ([`Ctx`]: the RHS, the settings and the counters), and the common step-size helpers.
+
+use crate::config::Settings;
+use crate::error::{Failure, Quantity, first_non_finite};
+use crate::rhs::Rhs;
+use crate::stats::Stats;
+
+/// The right-hand side with its counters and the checked settings of one solve.
+pub(crate) struct Ctx<'a, R: ?Sized> {
+    pub(crate) rhs: &'a R,
+    pub(crate) settings: Settings,
+    pub(crate) stats: Stats,
+}
+
+impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
+    pub(crate) fn new(rhs: &'a R, settings: Settings) -> Self {
+        Self { rhs, settings, stats: Stats::default() }
+    }
+
+    /// `out = f(t, x)`, counted and checked for NaN/Inf.
+    #[inline]
+    pub(crate) fn eval(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), Failure> {
+        self.stats.rhs_calls += 1;
+        if let Err(e) = self.rhs.eval(t, x, out) {
+            return Err(Failure::Rhs { t, message: e.message().to_owned() });
+        }
+        match first_non_finite(out) {
+            None => Ok(()),
+            Some((i, value)) => Err(Failure::NonFinite { t, quantity: Quantity::Derivative(i), value }),
+        }
+    }
+
+    /// Fails when the step budget is spent; called before each step attempt.
+    #[inline]
+    pub(crate) fn check_budget(&self, t: f64) -> Result<(), Failure> {
+        if self.stats.steps_attempted() >= self.settings.max_steps {
+            Err(Failure::TooManySteps { t })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// The weighted RMS norm of `err` against `sk_i = atol_i + rtol_i·max(|y0_i|, |y1_i|)`;
+    /// a non-finite result counts as a huge error (the step is rejected and shrunk).
+    #[inline]
+    pub(crate) fn error_norm(&self, err: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
+        let s = &self.settings;
+        let mut sum = 0.0;
+        for ((((e, a), b), rtol), atol) in err.iter().zip(y0).zip(y1).zip(&s.rtol).zip(&s.atol) {
+            let sk = atol + rtol * a.abs().max(b.abs());
+            let r = e / sk;
+            sum += r * r;
+        }
+        let norm = (sum / err.len().max(1) as f64).sqrt();
+        if norm.is_nan() { f64::INFINITY } else { norm }
+    }
+
+    /// Fails when the accepted state has a NaN or infinite entry.
+    #[inline]
+    pub(crate) fn check_state(t: f64, x: &[f64]) -> Result<(), Failure> {
+        match first_non_finite(x) {
+            None => Ok(()),
+            Some((i, value)) => Err(Failure::NonFinite { t, quantity: Quantity::State(i), value }),
+        }
+    }
+
+    /// Hairer's initial step (`hinit` of DOPRI5): from `‖f0‖`, `‖x0‖` and the change of `f`
+    /// over a trial explicit Euler step, for a method whose local error is `O(h^order)`.
+    /// Uses `x1` and `f1` as scratch; costs one RHS evaluation.
+    pub(crate) fn initial_step(
+        &mut self,
+        t: f64,
+        x0: &[f64],
+        f0: &[f64],
+        scratch: (&mut [f64], &mut [f64]),
+        order: i32,
+    ) -> Result<f64, Failure> {
+        let (x1, f1) = scratch;
+        let h_max = self.settings.h_max;
+        let (mut dnf, mut dny) = (0.0, 0.0);
+        for i in 0..x0.len() {
+            let sk = self.settings.atol[i] + self.settings.rtol[i] * x0[i].abs();
+            dnf += (f0[i] / sk).powi(2);
+            dny += (x0[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { (dny / dnf).sqrt() * 0.01 };
+        h = h.min(h_max);
+        for i in 0..x0.len() {
+            x1[i] = x0[i] + h * f0[i];
+        }
+        self.eval(t + h, x1, f1)?;
+        let mut der2: f64 = 0.0;
+        for i in 0..x0.len() {
+            let sk = self.settings.atol[i] + self.settings.rtol[i] * x0[i].abs();
+            der2 += ((f1[i] - f0[i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(1.0 / f64::from(order)) };
+        Ok((100.0 * h).min(h1).min(h_max).max(self.settings.h_min))
+    }
+}
+
+/// One integrator, driven step by step by the driver, which owns the output grid and the events.
+///
+/// The stepper keeps the last accepted point `(t, x)` and the one before, `(t_prev, x_prev)`;
+/// [`interpolate`](Stepper::interpolate) is valid on `[t_prev, t]`.
+pub(crate) trait Stepper {
+    /// (Re)starts at `(t, x)`: fresh first stage, fresh step size.
+    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure>;
+
+    /// Takes one accepted step, never past `t_end`, retrying rejected attempts internally.
+    fn step<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t_end: f64) -> Result<(), Failure>;
+
+    /// Time of the last accepted point.
+    fn t(&self) -> f64;
+
+    /// State at the last accepted point.
+    fn x(&self) -> &[f64];
+
+    /// Start time of the last accepted step.
+    fn t_prev(&self) -> f64;
+
+    /// Dense output: the state at `t` in `[t_prev, t]` into `out`.
+    fn interpolate(&mut self, t: f64, out: &mut [f64]);
+}
