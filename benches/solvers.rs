@@ -1,2 +1,200 @@
-//! Integrator benchmarks (being written).
-fn main() {}
+//! Integrator benchmarks on the book's valve–cylinder–load system (Fig. 5.12d, the parameters of
+//! `examples/valve_cylinder_load.hbm`), with a hand-written Rust RHS:
+//!
+//! ```text
+//! dPa/dt = (K·Xv(t)·ssqrt(Ps − Pa) − A·v)/Ca      Ca = V0/B
+//! dv/dt  = (A·Pa − Kf·v)/Im
+//! dx/dt  = v
+//! ```
+//!
+//! `Xv` ramps from 0 to 2 mm between 10 ms and 60 ms. One simulation is 1 s at rtol 1e-6
+//! (atol 1e-9, SI units) with 1 001 output times. Criterion times the RHS alone, then each
+//! method's full simulation; a summary after the Criterion output gives the steps, RHS calls,
+//! the solver's own time per RHS call (total minus RHS time, over calls) and the accuracy
+//! against a tight-tolerance reference.
+//!
+//! Run: `cargo bench --bench solvers`.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group};
+use solve::{Config, Rhs, RhsError, Solver, Trajectory, solve, uniform_grid};
+
+/// The valve–cylinder–load equations in plain Rust.
+struct ValveCylinder {
+    ps: f64,
+    k: f64,
+    area: f64,
+    kf: f64,
+    im: f64,
+    ca: f64,
+    /// Whether to offer the analytic Jacobian (otherwise the stiff method differentiates).
+    analytic_jacobian: bool,
+}
+
+impl ValveCylinder {
+    fn book(analytic_jacobian: bool) -> Self {
+        let (v0, b) = (2.5e-4, 1.38e9);
+        Self { ps: 14e6, k: 10.5e-6, area: 1.14e-3, kf: 1570.0, im: 141.0, ca: v0 / b, analytic_jacobian }
+    }
+}
+
+/// The spool ramp: 0 until 10 ms, then linear to 2 mm at 60 ms.
+#[inline]
+fn spool(t: f64) -> f64 {
+    2e-3 * ((t - 0.01) / 0.05).clamp(0.0, 1.0)
+}
+
+/// Signed square root, `sign(u)·√|u|` with `ssqrt(0) = 0`.
+#[inline]
+fn ssqrt(u: f64) -> f64 {
+    if u == 0.0 { 0.0 } else { u.signum() * u.abs().sqrt() }
+}
+
+impl Rhs for ValveCylinder {
+    fn n_states(&self) -> usize {
+        3
+    }
+
+    #[inline]
+    fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        let (pa, v) = (x[0], x[1]);
+        dx[0] = (self.k * spool(t) * ssqrt(self.ps - pa) - self.area * v) / self.ca;
+        dx[1] = (self.area * pa - self.kf * v) / self.im;
+        dx[2] = v;
+        Ok(())
+    }
+
+    fn jacobian(&self, t: f64, x: &[f64], j: &mut [f64]) -> Option<Result<(), RhsError>> {
+        if !self.analytic_jacobian {
+            return None;
+        }
+        let dp = self.ps - x[0];
+        let dq = if dp == 0.0 { 0.0 } else { self.k * spool(t) * 0.5 / dp.abs().sqrt() };
+        j.copy_from_slice(&[
+            -dq / self.ca,
+            -self.area / self.ca,
+            0.0,
+            self.area / self.im,
+            -self.kf / self.im,
+            0.0,
+            0.0,
+            1.0,
+            0.0,
+        ]);
+        Some(Ok(()))
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        vec!["Pa".into(), "v".into(), "x".into()]
+    }
+}
+
+const CASES: [(&str, Solver, bool); 4] = [
+    ("dopri5", Solver::Dopri5, true),
+    ("stiff (analytic J)", Solver::Stiff, true),
+    ("stiff (difference J)", Solver::Stiff, false),
+    ("rk4 dt=1e-4", Solver::Rk4 { dt: 1e-4 }, true),
+];
+
+fn simulate(model: &ValveCylinder, solver: Solver, cfg: &Config, grid: &[f64]) -> Trajectory {
+    match solve(model, &[0.0, 0.0, 0.0], grid, solver, cfg) {
+        Ok(traj) => traj,
+        Err(e) => panic!("{solver:?}: {e}"),
+    }
+}
+
+fn bench_rhs(c: &mut Criterion) {
+    let model = ValveCylinder::book(true);
+    let mut dx = [0.0; 3];
+    let mut t = 0.0;
+    c.bench_function("valve_cylinder/rhs", |b| {
+        b.iter(|| {
+            t = if t > 1.0 { 0.0 } else { t + 1e-3 };
+            let x = [1e5 + t * 1e6, 0.05 * t, 0.01 * t];
+            let _ = model.eval(black_box(t), black_box(&x), &mut dx);
+            black_box(dx[0])
+        });
+    });
+}
+
+fn bench_simulations(c: &mut Criterion) {
+    let grid = uniform_grid(0.0, 1.0, 1001);
+    let cfg = Config::with_tolerances(1e-6, 1e-9);
+    let mut group = c.benchmark_group("valve_cylinder/simulate_1s");
+    for (name, solver, analytic) in CASES {
+        let model = ValveCylinder::book(analytic);
+        group.bench_function(name, |b| b.iter(|| black_box(simulate(&model, solver, &cfg, &grid))));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_rhs, bench_simulations);
+
+/// The median over `batches` of the time per call of `f`, each batch `reps` calls.
+fn median_time(batches: usize, reps: u32, mut f: impl FnMut()) -> Duration {
+    let mut times: Vec<Duration> = (0..batches)
+        .map(|_| {
+            let start = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            start.elapsed() / reps
+        })
+        .collect();
+    times.sort();
+    times[batches / 2]
+}
+
+/// The table after the Criterion output: work, solver overhead per RHS call, accuracy.
+fn summary() {
+    let grid = uniform_grid(0.0, 1.0, 1001);
+    let cfg = Config::with_tolerances(1e-6, 1e-9);
+    let model = ValveCylinder::book(true);
+    let mut dx = [0.0; 3];
+    let x = [1e5, 0.05, 0.01];
+    let rhs = median_time(15, 2_000_000, || {
+        let _ = model.eval(black_box(0.03), black_box(&x), &mut dx);
+        black_box(dx[0]);
+    });
+    let reference = simulate(&model, Solver::Dopri5, &Config::with_tolerances(1e-12, 1e-15), &grid);
+    println!("\nsolvers summary (1 s, rtol 1e-6, 1001 output times); RHS alone {:.1} ns/call", rhs.as_secs_f64() * 1e9);
+    println!("{:<22} {:>10} {:>7} {:>7} {:>9} {:>14} {:>12}", "method", "time/sim", "steps", "rejects", "RHS calls", "overhead/call", "max rel err");
+    for (name, solver, analytic) in CASES {
+        let model = ValveCylinder::book(analytic);
+        let traj = simulate(&model, solver, &cfg, &grid);
+        let sim = median_time(11, 20, || {
+            black_box(simulate(&model, solver, &cfg, &grid));
+        });
+        let calls = traj.stats.rhs_calls as f64;
+        let overhead = (sim.as_secs_f64() - calls * rhs.as_secs_f64()) / calls;
+        let err = max_relative_error(&traj, &reference);
+        println!(
+            "{name:<22} {:>8.1} µs {:>7} {:>7} {:>9} {:>11.1} ns {:>12.1e}",
+            sim.as_secs_f64() * 1e6,
+            traj.stats.steps_accepted,
+            traj.stats.steps_rejected,
+            traj.stats.rhs_calls,
+            overhead * 1e9,
+            err
+        );
+    }
+}
+
+/// The largest error of each state over the grid relative to its peak in the reference, maxed.
+fn max_relative_error(traj: &Trajectory, reference: &Trajectory) -> f64 {
+    (0..3)
+        .map(|j| {
+            let peak = reference.states.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
+            let err = traj.states.iter().zip(&reference.states).map(|(a, b)| (a[j] - b[j]).abs()).fold(0.0, f64::max);
+            err / peak
+        })
+        .fold(0.0, f64::max)
+}
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    summary();
+}

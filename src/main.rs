@@ -90,7 +90,10 @@ fn load(path: &Path) -> Result<hydrobond::Checked, Failure> {
 /// Write to stdout; a closed pipe (`| head`) ends the program quietly.
 fn print(text: &str) -> Result<(), Failure> {
     let mut stdout = std::io::stdout().lock();
-    match stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()) {
+    match stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => std::process::exit(0),
         Err(e) => Err(Failure::Io(format!("cannot write to stdout: {e}"))),
@@ -127,8 +130,14 @@ fn draw(path: &Path, out_dir: &Path, no_causality: bool) -> Result<(), Failure> 
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Failure::Io(format!("cannot create `{}`: {e}", out_dir.display())))?;
     let outputs = [
-        (out_dir.join(format!("{stem}.dot")), report::dot(&checked.graph, causal)),
-        (out_dir.join(format!("{stem}.svg")), report::svg(&checked.graph, causal)),
+        (
+            out_dir.join(format!("{stem}.dot")),
+            report::dot(&checked.graph, causal),
+        ),
+        (
+            out_dir.join(format!("{stem}.svg")),
+            report::svg(&checked.graph, causal),
+        ),
     ];
     for (file, text) in outputs {
         std::fs::write(&file, text)

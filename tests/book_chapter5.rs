@@ -26,7 +26,10 @@ fn assert_book_strokes(name: &str, table: &[(&str, &str, &str, &str)], power_var
             .unwrap_or_else(|| panic!("{name}: no bond {bond_name}"));
         let (f, t) = graph.ends(bond);
         assert_eq!(
-            (graph.element(f).name.as_str(), graph.element(t).name.as_str()),
+            (
+                graph.element(f).name.as_str(),
+                graph.element(t).name.as_str()
+            ),
             (*from, *to),
             "{name}: power direction of {bond_name}"
         );

@@ -38,7 +38,10 @@ impl Reducer<'_> {
         if coupled.is_empty() {
             return Ok(());
         }
-        let unknowns: Vec<String> = coupled.iter().map(|&i| self.derivative_names[i].clone()).collect();
+        let unknowns: Vec<String> = coupled
+            .iter()
+            .map(|&i| self.derivative_names[i].clone())
+            .collect();
         let mut residuals = Vec::with_capacity(coupled.len());
         for &i in &coupled {
             // k·der(x) − integrand (rather than der(x) − integrand/k), so that the solved
@@ -58,7 +61,8 @@ impl Reducer<'_> {
                 for (&i, value) in coupled.iter().zip(values) {
                     let value = symbolic::simplify(&mut self.pool, value);
                     self.rhs[i] = value;
-                    self.derivative_values.insert(self.derivative_names[i].clone(), value);
+                    self.derivative_values
+                        .insert(self.derivative_names[i].clone(), value);
                 }
             }
             Block::Implicit(jacobian) => {
@@ -120,7 +124,10 @@ impl Reducer<'_> {
 
     /// One line of the report for one derivative-causality element.
     fn report_use(&mut self, k: usize) {
-        let (equation, value) = (self.derivative_uses[k].equation, self.derivative_uses[k].value);
+        let (equation, value) = (
+            self.derivative_uses[k].equation,
+            self.derivative_uses[k].value,
+        );
         let e = self.set.equations[equation].clone();
         let inertia = self.set.variable(e.object).kind == VariableKind::Effort;
         let vars = self.pool.free_vars(value);
@@ -144,7 +151,9 @@ impl Reducer<'_> {
     /// `I2 is rigidly tied to I1 through TF tf: effective inertia I1 + I2/K^2 on state v1`.
     fn tie_line(&mut self, equation: usize, state: usize) -> String {
         let e = self.set.equations[equation].clone();
-        let storage = self.set.equations[self.state_equations[state]].element.clone();
+        let storage = self.set.equations[self.state_equations[state]]
+            .element
+            .clone();
         let path = self.path_to_state(equation, state);
         let through = if path.is_empty() {
             String::new()

@@ -38,7 +38,7 @@ pub fn derive(
     derive_with(graph, causal, &DeriveConfig::default())
 }
 
-/// [`derive`] with options (auxiliary positions).
+/// [`derive()`] with options (auxiliary positions).
 pub fn derive_with(
     graph: &BondGraph,
     causal: &causality::CausalGraph,
@@ -89,7 +89,11 @@ fn check_ports(graph: &BondGraph) -> Result<(), AlgebraError> {
         let bonds = graph.bonds_at(id);
         let inward = bonds.iter().filter(|(_, end)| *end == BondEnd::To).count();
         let reason = if !element.kind.ports().admits(bonds.len()) {
-            Some(format!("takes {}, found {}", element.kind.ports(), bonds.len()))
+            Some(format!(
+                "takes {}, found {}",
+                element.kind.ports(),
+                bonds.len()
+            ))
         } else if element.kind.is_two_port() && inward != 1 {
             Some(format!(
                 "power must pass through it, one bond in (port 1) and one out (port 2); found {inward} in"
@@ -309,7 +313,9 @@ impl<'g> Writer<'g> {
     fn nonlinear_storage_states(&mut self) -> Result<(), AlgebraError> {
         for (id, element) in self.graph.elements() {
             let (prefix, kind, slot) = match element.law {
-                Some(graph::Law::EffortOfDisplacement(_)) => ("q", VariableKind::Displacement, Slot::Flow),
+                Some(graph::Law::EffortOfDisplacement(_)) => {
+                    ("q", VariableKind::Displacement, Slot::Flow)
+                }
                 Some(graph::Law::FlowOfMomentum(_)) => ("p", VariableKind::Momentum, Slot::Effort),
                 _ => continue,
             };
@@ -351,7 +357,11 @@ impl<'g> Writer<'g> {
 
     /// `law` of `element` with every alias, signal name and `q`/`p` renamed to the variable it
     /// means; every remaining name must be known.
-    pub(crate) fn law_expr(&mut self, element: ElementId, law: ExprId) -> Result<ExprId, AlgebraError> {
+    pub(crate) fn law_expr(
+        &mut self,
+        element: ElementId,
+        law: ExprId,
+    ) -> Result<ExprId, AlgebraError> {
         let mut local: HashMap<String, String> = HashMap::new();
         for signal in self.graph.signals_into(element) {
             let var = self.signal_variable(signal.source)?;
@@ -375,10 +385,14 @@ impl<'g> Writer<'g> {
                     .cloned()
             })
         });
-        let unknown = self.pool.reachable(&[renamed]).into_iter().find_map(|id| match self.pool.node(id) {
-            Node::Var(name) if !self.known.contains(name.as_str()) => Some(name.clone()),
-            _ => None,
-        });
+        let unknown =
+            self.pool
+                .reachable(&[renamed])
+                .into_iter()
+                .find_map(|id| match self.pool.node(id) {
+                    Node::Var(name) if !self.known.contains(name.as_str()) => Some(name.clone()),
+                    _ => None,
+                });
         if let Some(unknown) = unknown {
             return Err(AlgebraError::UnknownName {
                 element: self.graph.element(element).name.clone(),
@@ -425,14 +439,15 @@ impl<'g> Writer<'g> {
             .iter()
             .filter(|e| {
                 e.kind == EquationKind::Source
-                    && self.pool.var_name(e.rhs) == Some(self.variables[e.object.index()].name.as_str())
+                    && self.pool.var_name(e.rhs)
+                        == Some(self.variables[e.object.index()].name.as_str())
             })
             .map(|e| e.object)
             .collect();
         for (i, v) in self.variables.iter().enumerate() {
             let identity_source = identity_sources.contains(&VariableId(i as u32));
-            let clash = (external(&v.name) && !identity_source)
-                || v.aliases.iter().any(|a| external(a));
+            let clash =
+                (external(&v.name) && !identity_source) || v.aliases.iter().any(|a| external(a));
             if clash {
                 return Err(AlgebraError::VariableShadowsParameter {
                     name: v.name.clone(),
@@ -475,6 +490,7 @@ impl<'g> Writer<'g> {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
     use crate::fixtures::{self, Fixture};
@@ -501,14 +517,22 @@ mod tests {
             assert!(causal.is_valid(), "{section}: {}", causal.report());
             let book = f.strokes();
             for (b, bond) in f.graph.bonds() {
-                assert_eq!(causal.stroke(b), Some(book.end(b)), "{section}: bond {}", bond.name);
+                assert_eq!(
+                    causal.stroke(b),
+                    Some(book.end(b)),
+                    "{section}: bond {}",
+                    bond.name
+                );
             }
             let set = derive(&f.graph, &causal).unwrap();
             assert_eq!(set.to_string(), f.derive().to_string(), "{section}");
             let check = set.check().unwrap();
             assert_eq!(check.power_variables, count, "{section}");
             assert_eq!(check.power_equations, count, "{section}");
-            assert_eq!(check.graph_power_variables, f.graph.distinct_power_variables());
+            assert_eq!(
+                check.graph_power_variables,
+                f.graph.distinct_power_variables()
+            );
         }
     }
 
@@ -516,7 +540,12 @@ mod tests {
     fn variables_keep_user_names_and_list_aliases() {
         let set = fixtures::valve_cylinder_load().derive();
         let names: Vec<&str> = set.variables.iter().map(|v| v.name.as_str()).collect();
-        assert_eq!(names, ["SP", "Qs", "dPv", "Pa", "Qc", "Qa", "Fa", "Xm_dot", "Ff", "Fm"]);
+        assert_eq!(
+            names,
+            [
+                "SP", "Qs", "dPv", "Pa", "Qc", "Qa", "Fa", "Xm_dot", "Ff", "Fm"
+            ]
+        );
         let qs = &set.variables[1];
         assert_eq!(qs.kind, VariableKind::Flow);
         assert_eq!(qs.bonds, ["b1", "b2", "b3"]);
@@ -549,8 +578,12 @@ mod tests {
     fn linear_laws_are_inverted_for_the_causality() {
         let mut f = Fixture::new();
         f.param("Kf", 2.0).input("F", "1");
-        f.law("S", ElementKind::EffortSource, Law::Source, "F")
-            .law("Rf", ElementKind::Resistor, Law::EffortOfFlow, "Kf*v + F0");
+        f.law("S", ElementKind::EffortSource, Law::Source, "F").law(
+            "Rf",
+            ElementKind::Resistor,
+            Law::EffortOfFlow,
+            "Kf*v + F0",
+        );
         f.param("F0", 0.5);
         f.bond("b1", "S", "Rf", "F", "v", "Rf");
         let text = f.derive().to_string();
@@ -568,13 +601,19 @@ mod tests {
         let mut f = fixtures::cylinder_load();
         let im = f.graph.element_by_name("Im").unwrap();
         f.graph.element_mut(im).unwrap().law = None;
-        assert_eq!(error_of(&f), "I `Im` has no law; it needs an inertance or a flow = φ(momentum) law");
+        assert_eq!(
+            error_of(&f),
+            "I `Im` has no law; it needs an inertance or a flow = φ(momentum) law"
+        );
 
         let mut f = fixtures::cylinder_load();
         let rf = f.graph.element_by_name("Rf").unwrap();
         let e = f.graph.exprs.parse("Kf*Xm_dot*mu").unwrap();
         f.graph.element_mut(rf).unwrap().law = Some(Law::EffortOfFlow(e));
-        assert_eq!(error_of(&f), "the law of `Rf` uses `mu`, which is not a variable, parameter, input or signal");
+        assert_eq!(
+            error_of(&f),
+            "the law of `Rf` uses `mu`, which is not a variable, parameter, input or signal"
+        );
 
         let mut f = fixtures::cylinder_load();
         let tf = f.graph.element_by_name("TF").unwrap();
@@ -583,7 +622,10 @@ mod tests {
 
         let mut f = fixtures::inertia_load();
         f.param("Fm", 1.0);
-        assert_eq!(error_of(&f), "power variable `Fm` (bonds b3) has the name of a parameter or input");
+        assert_eq!(
+            error_of(&f),
+            "power variable `Fm` (bonds b3) has the name of a parameter or input"
+        );
 
         let mut f = Fixture::new();
         f.param("k", 1.0).input("u", "1");
@@ -604,8 +646,12 @@ mod tests {
     fn a_source_against_its_causality_is_a_conflict() {
         let mut f = Fixture::new();
         f.input("u", "1").param("R", 1.0);
-        f.law("S", ElementKind::EffortSource, Law::Source, "u")
-            .law("R1", ElementKind::Resistor, Law::EffortOfFlow, "R*q");
+        f.law("S", ElementKind::EffortSource, Law::Source, "u").law(
+            "R1",
+            ElementKind::Resistor,
+            Law::EffortOfFlow,
+            "R*q",
+        );
         f.bond("b1", "S", "R1", "u", "q", "S");
         assert_eq!(
             error_of(&f),
@@ -616,24 +662,36 @@ mod tests {
     #[test]
     fn conflicted_or_incomplete_causality_is_refused() {
         let mut g = BondGraph::new();
-        g.add_element(graph::Element::new("S1", ElementKind::EffortSource)).unwrap();
-        g.add_element(graph::Element::new("J", ElementKind::ZeroJunction)).unwrap();
-        g.add_element(graph::Element::new("S2", ElementKind::EffortSource)).unwrap();
+        g.add_element(graph::Element::new("S1", ElementKind::EffortSource))
+            .unwrap();
+        g.add_element(graph::Element::new("J", ElementKind::ZeroJunction))
+            .unwrap();
+        g.add_element(graph::Element::new("S2", ElementKind::EffortSource))
+            .unwrap();
         g.connect("S1", "J").unwrap();
         g.connect("J", "S2").unwrap();
         let causal = causality::assign(&g);
         let err = derive(&g, &causal).unwrap_err();
-        assert!(matches!(err, AlgebraError::ConflictedCausality { .. }), "{err}");
+        assert!(
+            matches!(err, AlgebraError::ConflictedCausality { .. }),
+            "{err}"
+        );
         let f = fixtures::inertia_load();
         let err = Strokes::from_fn(&f.graph, |_| None).unwrap_err();
-        assert_eq!(err.to_string(), "bond `b1` has no causal stroke; assign causality first");
+        assert_eq!(
+            err.to_string(),
+            "bond `b1` has no causal stroke; assign causality first"
+        );
     }
 
     #[test]
     fn position_requests_name_an_i_element() {
         let f = fixtures::cylinder_load();
         let config = DeriveConfig {
-            positions: vec![PositionRequest { element: "Ca".into(), name: "x".into() }],
+            positions: vec![PositionRequest {
+                element: "Ca".into(),
+                name: "x".into(),
+            }],
         };
         let err = derive_from_strokes(&f.graph, &f.strokes(), &config).unwrap_err();
         assert_eq!(err.to_string(), "no I element `Ca`");

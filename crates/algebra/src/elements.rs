@@ -95,10 +95,18 @@ impl Writer<'_> {
             let other = self.var(bond, other_slot);
             let law = self.graph.element(id).law;
             match (law, integral) {
-                (Some(Law::Capacitance(k)), _) if capacitor => self.linear_storage(id, k, integral, state, other)?,
-                (Some(Law::Inertance(k)), _) if !capacitor => self.linear_storage(id, k, integral, state, other)?,
-                (Some(Law::EffortOfDisplacement(phi)), true) if capacitor => self.nonlinear_storage(id, phi, state, other)?,
-                (Some(Law::FlowOfMomentum(phi)), true) if !capacitor => self.nonlinear_storage(id, phi, state, other)?,
+                (Some(Law::Capacitance(k)), _) if capacitor => {
+                    self.linear_storage(id, k, integral, state, other)?
+                }
+                (Some(Law::Inertance(k)), _) if !capacitor => {
+                    self.linear_storage(id, k, integral, state, other)?
+                }
+                (Some(Law::EffortOfDisplacement(phi)), true) if capacitor => {
+                    self.nonlinear_storage(id, phi, state, other)?
+                }
+                (Some(Law::FlowOfMomentum(phi)), true) if !capacitor => {
+                    self.nonlinear_storage(id, phi, state, other)?
+                }
                 (Some(l @ (Law::EffortOfDisplacement(_) | Law::FlowOfMomentum(_))), false) => {
                     let e = self.graph.element(id);
                     return Err(AlgebraError::NonlinearDerivativeStorage {
@@ -133,12 +141,26 @@ impl Writer<'_> {
         let k = self.law_expr(id, k)?;
         if integral {
             let rhs = self.var_expr(other);
-            let form = Form::Integral { coefficient: Some(k) };
-            self.push(id, state, EquationKind::Storage(Causality::Integral), form, rhs);
+            let form = Form::Integral {
+                coefficient: Some(k),
+            };
+            self.push(
+                id,
+                state,
+                EquationKind::Storage(Causality::Integral),
+                form,
+                rhs,
+            );
         } else {
             let rhs = self.var_expr(state);
             let form = Form::Derivative { coefficient: k };
-            self.push(id, other, EquationKind::Storage(Causality::Derivative), form, rhs);
+            self.push(
+                id,
+                other,
+                EquationKind::Storage(Causality::Derivative),
+                form,
+                rhs,
+            );
         }
         Ok(())
     }
@@ -176,7 +198,9 @@ impl Writer<'_> {
                 Some(Law::FlowOfEffort(e)) => (e, flow),
                 Some(Law::EffortOfFlow(e)) => (e, effort),
                 Some(other) => return Err(self.wrong_law(id, other)),
-                None => return Err(self.missing_law(id, "a flow = φ(effort) or effort = φ(flow) law")),
+                None => {
+                    return Err(self.missing_law(id, "a flow = φ(effort) or effort = φ(flow) law"));
+                }
             };
             let law = self.law_expr(id, law)?;
             if law_gives == object {
@@ -215,7 +239,13 @@ impl Writer<'_> {
             }
             None => {
                 let residual = self.pool.sub(given_expr, law);
-                self.push(id, object, EquationKind::Resistive, Form::Implicit, residual);
+                self.push(
+                    id,
+                    object,
+                    EquationKind::Resistive,
+                    Form::Implicit,
+                    residual,
+                );
                 Ok(())
             }
         }
@@ -258,7 +288,11 @@ impl Writer<'_> {
             };
             for (object, subject, times) in pair {
                 let s = self.var_expr(subject);
-                let rhs = if times { self.pool.mul(s, k) } else { self.pool.div(s, k) };
+                let rhs = if times {
+                    self.pool.mul(s, k)
+                } else {
+                    self.pool.div(s, k)
+                };
                 self.push(id, object, kind, Form::Explicit, rhs);
             }
         }

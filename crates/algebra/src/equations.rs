@@ -208,7 +208,9 @@ impl EquationSet {
     /// Whether `name` is a parameter, a derived parameter or an input (a name that is not a
     /// variable of the set).
     pub fn is_external(&self, name: &str) -> bool {
-        self.is_parameter(name) || self.is_input(name) || self.prelude.iter().any(|d| d.name == name)
+        self.is_parameter(name)
+            || self.is_input(name)
+            || self.prelude.iter().any(|d| d.name == name)
     }
 
     /// The kind of each variable, by id (a convenience for consumers).

@@ -63,7 +63,9 @@ pub enum AlgebraError {
     },
     /// A law cannot be solved for the variable causality makes its object (it does not
     /// depend on it).
-    #[error("the law of {symbol} `{element}` does not depend on `{variable}`, which causality makes its object")]
+    #[error(
+        "the law of {symbol} `{element}` does not depend on `{variable}`, which causality makes its object"
+    )]
     NonInvertibleLaw {
         /// The element.
         element: String,
@@ -73,7 +75,9 @@ pub enum AlgebraError {
         variable: String,
     },
     /// A nonlinear storage law (`E = φ(q)`, `Q = φ(p)`) in derivative causality.
-    #[error("{symbol} `{element}` has a nonlinear {form} law but derivative causality; give it a linear law or restructure the graph")]
+    #[error(
+        "{symbol} `{element}` has a nonlinear {form} law but derivative causality; give it a linear law or restructure the graph"
+    )]
     NonlinearDerivativeStorage {
         /// The element.
         element: String,
@@ -83,7 +87,9 @@ pub enum AlgebraError {
         form: String,
     },
     /// Two distinct power variables were given the same name.
-    #[error("`{name}` names two different power variables (on bonds {first} and on bonds {second})")]
+    #[error(
+        "`{name}` names two different power variables (on bonds {first} and on bonds {second})"
+    )]
     VariableNameClash {
         /// The name.
         name: String,
@@ -102,7 +108,9 @@ pub enum AlgebraError {
     },
     /// A law names something that is neither a power variable, a parameter, an input, a
     /// signal nor `t`.
-    #[error("the law of `{element}` uses `{name}`, which is not a variable, parameter, input or signal")]
+    #[error(
+        "the law of `{element}` uses `{name}`, which is not a variable, parameter, input or signal"
+    )]
     UnknownName {
         /// The element whose law it is.
         element: String,
@@ -143,7 +151,9 @@ pub enum AlgebraError {
     },
     /// A variable in derivative causality depends on the unknowns of a nonlinear implicit
     /// block, so its time derivative cannot be formed symbolically.
-    #[error("{element} is in derivative causality but `{variable}` depends on the implicit algebraic loop in {unknowns}")]
+    #[error(
+        "{element} is in derivative causality but `{variable}` depends on the implicit algebraic loop in {unknowns}"
+    )]
     DerivativeThroughImplicitLoop {
         /// The storage element.
         element: String,

@@ -5,7 +5,9 @@ use crate::derive::{DeriveConfig, derive_from_strokes};
 use crate::equations::EquationSet;
 use crate::strokes::Strokes;
 use expr::units::Dimension;
-use graph::{Bond, BondEnd, BondGraph, DerivedParameter, Element, ElementKind, Input, Law, Parameter};
+use graph::{
+    Bond, BondEnd, BondGraph, DerivedParameter, Element, ElementKind, Input, Law, Parameter,
+};
 use std::collections::BTreeMap;
 
 use ElementKind::*;
@@ -31,7 +33,13 @@ impl Fixture {
     }
 
     /// An element with a law parsed from `text`.
-    pub(crate) fn law(&mut self, name: &str, kind: ElementKind, form: fn(expr::ExprId) -> Law, text: &str) -> &mut Self {
+    pub(crate) fn law(
+        &mut self,
+        name: &str,
+        kind: ElementKind,
+        form: fn(expr::ExprId) -> Law,
+        text: &str,
+    ) -> &mut Self {
         let e = self.graph.exprs.parse(text).unwrap();
         self.graph
             .add_element(Element::new(name, kind).with_law(form(e)))
@@ -47,7 +55,15 @@ impl Fixture {
     }
 
     /// A bond `from → to` carrying `effort`/`flow`, with its causal stroke at `stroke_at`.
-    pub(crate) fn bond(&mut self, name: &str, from: &str, to: &str, effort: &str, flow: &str, stroke_at: &str) -> &mut Self {
+    pub(crate) fn bond(
+        &mut self,
+        name: &str,
+        from: &str,
+        to: &str,
+        effort: &str,
+        flow: &str,
+        stroke_at: &str,
+    ) -> &mut Self {
         let f = self.graph.element_by_name(from).unwrap();
         let t = self.graph.element_by_name(to).unwrap();
         let id = self
@@ -118,7 +134,9 @@ impl Fixture {
 /// §7.1, Figs. 5.2/5.10: inertia load with friction, driven by a force input Fa.
 pub(crate) fn inertia_load() -> Fixture {
     let mut f = Fixture::new();
-    f.param("Kf", 1570.0).param("Im", 141.0).input("Fa", "step(t, 0, 0, 1000)");
+    f.param("Kf", 1570.0)
+        .param("Im", 141.0)
+        .input("Fa", "step(t, 0, 0, 1000)");
     f.law("IN", EffortSource, Law::Source, "Fa")
         .el("J1", OneJunction)
         .law("Rf", Resistor, Law::EffortOfFlow, "Kf*Xm_dot")
@@ -132,7 +150,10 @@ pub(crate) fn inertia_load() -> Fixture {
 /// §7.2, Figs. 5.3/5.6/5.7: the detailed hydraulic cylinder, flow in, load force out.
 pub(crate) fn detailed_cylinder() -> Fixture {
     let mut f = Fixture::new();
-    f.param("Ca", 1e-13).param("A", 1.13e-3).param("Kfa", 200.0).param("Ia", 2.0);
+    f.param("Ca", 1e-13)
+        .param("A", 1.13e-3)
+        .param("Kfa", 200.0)
+        .param("Ia", 2.0);
     f.input("Q", "1e-4").input("Fa", "0");
     f.law("IN", FlowSource, Law::Source, "Q")
         .el("J0", ZeroJunction)
@@ -157,7 +178,10 @@ pub(crate) fn detailed_cylinder() -> Fixture {
 /// §7.3, Figs. 5.4/5.8: the induction motor, constant voltage in, driven-load speed out.
 pub(crate) fn induction_motor() -> Fixture {
     let mut f = Fixture::new();
-    f.param("E", 415.0).param("K", 0.5).param("Kw", 3.0).param("Kf", 0.01);
+    f.param("E", 415.0)
+        .param("K", 0.5)
+        .param("Kw", 3.0)
+        .param("Kf", 0.01);
     f.param("Ix", 0.2).param("Ck", 1e-4).input("wo", "150");
     f.law("SE", EffortSource, Law::Source, "E")
         .law("GY", Gyrator, Law::Modulus, "K")
@@ -186,7 +210,10 @@ pub(crate) fn induction_motor() -> Fixture {
 /// §7.4, Fig. 5.5/5.11: the simple cylinder–load system fed by a flow Qs.
 pub(crate) fn cylinder_load() -> Fixture {
     let mut f = Fixture::new();
-    f.param("Ca", 2e-13).param("A", 1.13e-3).param("Kf", 1570.0).param("Im", 141.0);
+    f.param("Ca", 2e-13)
+        .param("A", 1.13e-3)
+        .param("Kf", 1570.0)
+        .param("Im", 141.0);
     f.input("Qs", "1e-4");
     f.law("IN", FlowSource, Law::Source, "Qs")
         .el("J0", ZeroJunction)
@@ -208,9 +235,13 @@ pub(crate) fn cylinder_load() -> Fixture {
 /// complete system"); the element order follows the book's printed equation order.
 pub(crate) fn valve_cylinder_load() -> Fixture {
     let mut f = Fixture::new();
-    f.param("SP", 14e6).param("K", 2.2e-5).param("V0", 2.5e-4).param("B", 1.4e9);
+    f.param("SP", 14e6)
+        .param("K", 2.2e-5)
+        .param("V0", 2.5e-4)
+        .param("B", 1.4e9);
     f.param("A", 1.13e-3).param("Im", 141.0).param("Kf", 1570.0);
-    f.derived("Ca", "V0/B").input("xv", "ramp(t, 0, 0.05, 0, 0.002)");
+    f.derived("Ca", "V0/B")
+        .input("xv", "ramp(t, 0, 0.05, 0, 0.002)");
     f.law("SP", EffortSource, Law::Source, "SP")
         .law("Im", Inertia, Law::Inertance, "Im")
         .law("Ca", Capacitor, Law::Capacitance, "Ca")
@@ -220,7 +251,8 @@ pub(crate) fn valve_cylinder_load() -> Fixture {
         .el("J1L", OneJunction)
         .el("J0", ZeroJunction)
         .el("J1R", OneJunction);
-    f.describe("J1L", "left 1-junction").describe("J1R", "right 1-junction");
+    f.describe("J1L", "left 1-junction")
+        .describe("J1R", "right 1-junction");
     f.bond("b1", "SP", "J1L", "SP", "Qs", "J1L")
         .bond("b2", "J1L", "Rv", "dPv", "Qs", "Rv")
         .bond("b3", "J1L", "J0", "Pa", "Qs", "J1L")

@@ -58,7 +58,9 @@ fn gauss(
     let zero = pool.num(0.0);
     for k in 0..n {
         let candidates = (k..n).filter(|&r| a[r * n + k] != zero);
-        let constant = candidates.clone().find(|&r| pool.const_value(a[r * n + k]).is_some());
+        let constant = candidates
+            .clone()
+            .find(|&r| pool.const_value(a[r * n + k]).is_some());
         let Some(p) = constant.or_else(|| candidates.clone().next()) else {
             return Err(AlgebraError::SingularLoop {
                 variables: unknowns.join(", "),
@@ -136,14 +138,21 @@ pub(crate) struct Tearing {
 /// then every node whose dependencies are known is computed, and when none is, the node that
 /// most remaining nodes read is torn. Linear in the component's size plus edges, plus one scan
 /// per tear.
-pub(crate) fn tear(component: &[u32], adjacency: &[Vec<u32>], forced: impl Fn(u32) -> bool) -> Tearing {
+pub(crate) fn tear(
+    component: &[u32],
+    adjacency: &[Vec<u32>],
+    forced: impl Fn(u32) -> bool,
+) -> Tearing {
     let local: std::collections::HashMap<u32, usize> =
         component.iter().enumerate().map(|(i, &n)| (n, i)).collect();
     let n = component.len();
     let mut dependents: Vec<Vec<usize>> = vec![Vec::new(); n];
     let mut missing = vec![0usize; n];
     for (i, &node) in component.iter().enumerate() {
-        let mut deps: Vec<usize> = adjacency[node as usize].iter().filter_map(|d| local.get(d).copied()).collect();
+        let mut deps: Vec<usize> = adjacency[node as usize]
+            .iter()
+            .filter_map(|d| local.get(d).copied())
+            .collect();
         deps.sort_unstable();
         deps.dedup();
         missing[i] = deps.len();
@@ -152,7 +161,10 @@ pub(crate) fn tear(component: &[u32], adjacency: &[Vec<u32>], forced: impl Fn(u3
         }
     }
     let mut known = vec![false; n];
-    let mut out = Tearing { computed: Vec::new(), tears: Vec::new() };
+    let mut out = Tearing {
+        computed: Vec::new(),
+        tears: Vec::new(),
+    };
     let mut ready: Vec<usize> = Vec::new();
     let learn = |i: usize, known: &mut [bool], ready: &mut Vec<usize>, missing: &mut [usize]| {
         known[i] = true;
@@ -163,9 +175,9 @@ pub(crate) fn tear(component: &[u32], adjacency: &[Vec<u32>], forced: impl Fn(u3
             }
         }
     };
-    for i in 0..n {
-        if forced(component[i]) {
-            out.tears.push(component[i]);
+    for (i, &node) in component.iter().enumerate() {
+        if forced(node) {
+            out.tears.push(node);
             learn(i, &mut known, &mut ready, &mut missing);
         }
     }
@@ -181,9 +193,12 @@ pub(crate) fn tear(component: &[u32], adjacency: &[Vec<u32>], forced: impl Fn(u3
                 learn(i, &mut known, &mut ready, &mut missing);
             }
         }
-        let pick = (0..n)
-            .filter(|&i| !known[i])
-            .max_by_key(|&i| (dependents[i].iter().filter(|&&j| !known[j]).count(), std::cmp::Reverse(i)));
+        let pick = (0..n).filter(|&i| !known[i]).max_by_key(|&i| {
+            (
+                dependents[i].iter().filter(|&&j| !known[j]).count(),
+                std::cmp::Reverse(i),
+            )
+        });
         match pick {
             Some(i) => {
                 out.tears.push(component[i]);
@@ -196,6 +211,7 @@ pub(crate) fn tear(component: &[u32], adjacency: &[Vec<u32>], forced: impl Fn(u3
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 

@@ -38,7 +38,11 @@ impl EquationSet {
                 format!("{object} = {scale}∫ {} dt + {object}(0)", atom(pool, rhs))
             }
             Form::Derivative { coefficient } => {
-                format!("{object} = {}*d{}/dt", atom(pool, coefficient), atom(pool, rhs))
+                format!(
+                    "{object} = {}*d{}/dt",
+                    atom(pool, coefficient),
+                    atom(pool, rhs)
+                )
             }
             Form::Implicit => {
                 let law = match pool.node(rhs) {
@@ -99,6 +103,7 @@ impl fmt::Display for EquationSet {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     //! The printed equation set of every Chapter 5 example, each checked term by term and sign
     //! by sign against the book's text (seed-bondgraphs.md §7) before it was accepted.
@@ -228,7 +233,13 @@ mod tests {
         };
         let set = fixtures::valve_cylinder_load().derive_with(&config);
         let text = set.to_string();
-        assert!(text.contains("auxiliary:            Xm = ∫ Xm_dot dt + Xm(0)\n"), "{text}");
-        assert!(text.ends_with("10 power variables, 10 equations (+1 auxiliary)\n"), "{text}");
+        assert!(
+            text.contains("auxiliary:            Xm = ∫ Xm_dot dt + Xm(0)\n"),
+            "{text}"
+        );
+        assert!(
+            text.ends_with("10 power variables, 10 equations (+1 auxiliary)\n"),
+            "{text}"
+        );
     }
 }

@@ -90,14 +90,20 @@ impl<'s> Reducer<'s> {
             }
         }
         let name = |i: usize| set.variable(set.equations[i].object).name.as_str();
-        let state_names: Vec<String> = state_equations.iter().map(|&i| name(i).to_string()).collect();
+        let state_names: Vec<String> = state_equations
+            .iter()
+            .map(|&i| name(i).to_string())
+            .collect();
         let mut pool = set.pool.clone();
         let node_of: HashMap<ExprId, u32> = algebraic
             .iter()
             .enumerate()
             .map(|(node, &i)| (pool.var(name(i)), node as u32))
             .collect();
-        let any_derivative = set.equations.iter().any(|e| matches!(e.form, Form::Derivative { .. }));
+        let any_derivative = set
+            .equations
+            .iter()
+            .any(|e| matches!(e.form, Form::Derivative { .. }));
         let derivative_names = if any_derivative {
             state_names.iter().map(|s| format!("der({s})")).collect()
         } else {
@@ -138,7 +144,9 @@ impl<'s> Reducer<'s> {
         if let Form::Derivative { coefficient } = e.form {
             roots.push(coefficient);
         }
-        let own = self.pool.find(&expr::Node::Var(self.object_name(i).to_string()));
+        let own = self
+            .pool
+            .find(&expr::Node::Var(self.object_name(i).to_string()));
         self.pool
             .reachable(&roots)
             .into_iter()
@@ -155,7 +163,8 @@ impl<'s> Reducer<'s> {
             .collect();
         for component in sort::components(&self.adjacency) {
             let names = self.loop_names(&component);
-            let looped = component.len() > 1 || self.adjacency[component[0] as usize].contains(&component[0]);
+            let looped = component.len() > 1
+                || self.adjacency[component[0] as usize].contains(&component[0]);
             if looped {
                 self.algebraic_loop(&component)?;
             } else {
@@ -181,7 +190,8 @@ impl<'s> Reducer<'s> {
                 let value = self.substituted(e.rhs);
                 let k = self.substituted(coefficient);
                 let rate = self.time_derivative(i, value)?;
-                self.derivative_uses.push(DerivativeUse { equation: i, value });
+                self.derivative_uses
+                    .push(DerivativeUse { equation: i, value });
                 Ok(symbolic::mul(&mut self.pool, k, rate))
             }
             _ => Ok(self.substituted(e.rhs)),
@@ -219,7 +229,9 @@ impl<'s> Reducer<'s> {
             terms.push(symbolic::diff(&mut self.pool, value, "t"));
         }
         let zero = self.pool.num(0.0);
-        Ok(terms.into_iter().fold(zero, |acc, t| symbolic::add(&mut self.pool, acc, t)))
+        Ok(terms
+            .into_iter()
+            .fold(zero, |acc, t| symbolic::add(&mut self.pool, acc, t)))
     }
 
     /// One algebraic loop. It is torn ([`loops::tear`]): the equations of the tear variables
@@ -410,7 +422,12 @@ impl<'s> Reducer<'s> {
 
     /// The states with their initial values.
     fn states(&self) -> Result<Vec<State>, AlgebraError> {
-        if let Some(name) = self.config.initial.keys().find(|n| !self.state_names.contains(n)) {
+        if let Some(name) = self
+            .config
+            .initial
+            .keys()
+            .find(|n| !self.state_names.contains(n))
+        {
             return Err(AlgebraError::UnknownState { name: name.clone() });
         }
         Ok(self
@@ -428,8 +445,15 @@ impl<'s> Reducer<'s> {
 }
 
 /// The derived parameters in dependency order (stable: definition order where free).
-fn sorted_prelude(pool: &ExprPool, prelude: &[Definition]) -> Result<Vec<Definition>, AlgebraError> {
-    let index: HashMap<&str, usize> = prelude.iter().enumerate().map(|(i, d)| (d.name.as_str(), i)).collect();
+fn sorted_prelude(
+    pool: &ExprPool,
+    prelude: &[Definition],
+) -> Result<Vec<Definition>, AlgebraError> {
+    let index: HashMap<&str, usize> = prelude
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.name.as_str(), i))
+        .collect();
     let adjacency: Vec<Vec<u32>> = prelude
         .iter()
         .map(|d| {
@@ -443,8 +467,13 @@ fn sorted_prelude(pool: &ExprPool, prelude: &[Definition]) -> Result<Vec<Definit
     for component in sort::components(&adjacency) {
         let first = component[0] as usize;
         if component.len() > 1 || adjacency[first].contains(&(first as u32)) {
-            let names: Vec<&str> = component.iter().map(|&i| prelude[i as usize].name.as_str()).collect();
-            return Err(AlgebraError::DerivedParameterCycle { names: names.join(", ") });
+            let names: Vec<&str> = component
+                .iter()
+                .map(|&i| prelude[i as usize].name.as_str())
+                .collect();
+            return Err(AlgebraError::DerivedParameterCycle {
+                names: names.join(", "),
+            });
         }
         out.push(prelude[first].clone());
     }
@@ -452,4 +481,5 @@ fn sorted_prelude(pool: &ExprPool, prelude: &[Definition]) -> Result<Vec<Definit
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests;

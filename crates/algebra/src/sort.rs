@@ -86,6 +86,7 @@ impl Tarjan {
 }
 
 #[cfg(test)]
+#[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
 
@@ -106,7 +107,9 @@ mod tests {
     #[test]
     fn long_chains_do_not_overflow() {
         let n = 1_000_000u32;
-        let adjacency: Vec<Vec<u32>> = (0..n).map(|i| if i + 1 < n { vec![i + 1] } else { vec![] }).collect();
+        let adjacency: Vec<Vec<u32>> = (0..n)
+            .map(|i| if i + 1 < n { vec![i + 1] } else { vec![] })
+            .collect();
         let c = components(&adjacency);
         assert_eq!(c.len(), n as usize);
         assert_eq!(c[0], vec![n - 1]);

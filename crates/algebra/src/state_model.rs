@@ -203,7 +203,12 @@ impl std::fmt::Display for StateModel {
             writeln!(f, "d{}/dt = {}", state.name, pool.display(*rhs))?;
         }
         for (i, block) in self.implicit.iter().enumerate() {
-            writeln!(f, "implicit block {} in {}:", i + 1, block.unknowns.join(", "))?;
+            writeln!(
+                f,
+                "implicit block {} in {}:",
+                i + 1,
+                block.unknowns.join(", ")
+            )?;
             for g in &block.residuals {
                 writeln!(f, "  0 = {}", pool.display(*g))?;
             }

@@ -51,10 +51,17 @@ pub(crate) fn bond_bound(graph: &BondGraph) -> usize {
 /// The causal rule `element`'s strokes break, if any (book §5.4.7): Se stroke at the far end,
 /// Sf at the source, TF exactly one stroke at it, GY two or none, a 0-junction exactly one
 /// stroke at it, a 1-junction exactly one bond without a stroke at it.
-pub(crate) fn rule_violation(graph: &BondGraph, strokes: &Strokes, element: ElementId) -> Option<String> {
+pub(crate) fn rule_violation(
+    graph: &BondGraph,
+    strokes: &Strokes,
+    element: ElementId,
+) -> Option<String> {
     let kind = graph.element(element).kind;
     let bonds = graph.bonds_at(element);
-    let at = bonds.iter().filter(|(b, _)| strokes.at(graph, *b, element)).count();
+    let at = bonds
+        .iter()
+        .filter(|(b, _)| strokes.at(graph, *b, element))
+        .count();
     match kind {
         ElementKind::EffortSource if at != 0 => Some(format!(
             "an effort source imposes its effort, so the stroke of bond `{}` must be at the far end",
@@ -64,11 +71,15 @@ pub(crate) fn rule_violation(graph: &BondGraph, strokes: &Strokes, element: Elem
             "a flow source imposes its flow, so the stroke of bond `{}` must be at the source",
             graph.bond(bonds[0].0).name
         )),
-        ElementKind::Transformer if at != 1 => Some(format!("a TF takes exactly one causal stroke, found {at}")),
-        ElementKind::Gyrator if at == 1 => Some("a GY takes two causal strokes or none, found 1".to_string()),
-        ElementKind::ZeroJunction if at != 1 => {
-            Some(format!("a 0-junction takes exactly one causal stroke, found {at}"))
+        ElementKind::Transformer if at != 1 => {
+            Some(format!("a TF takes exactly one causal stroke, found {at}"))
         }
+        ElementKind::Gyrator if at == 1 => {
+            Some("a GY takes two causal strokes or none, found 1".to_string())
+        }
+        ElementKind::ZeroJunction if at != 1 => Some(format!(
+            "a 0-junction takes exactly one causal stroke, found {at}"
+        )),
         ElementKind::OneJunction if bonds.len() - at != 1 => Some(format!(
             "a 1-junction takes exactly one bond without a stroke at it, found {}",
             bonds.len() - at

@@ -103,7 +103,11 @@ impl Classes {
             let bonds = graph.bonds_at(id);
             if let Some(((first, _), rest)) = bonds.split_first() {
                 for (other, _) in rest {
-                    union(&mut parent, slot_index(*first, slot), slot_index(*other, slot));
+                    union(
+                        &mut parent,
+                        slot_index(*first, slot),
+                        slot_index(*other, slot),
+                    );
                 }
             }
         }
@@ -122,7 +126,10 @@ impl Classes {
                 members[class as usize].1.push(bond);
             }
         }
-        Classes { slot_class, members }
+        Classes {
+            slot_class,
+            members,
+        }
     }
 
     /// The class of one slot.
@@ -196,16 +203,23 @@ pub(crate) fn setting_bonds(
 ) -> Result<Vec<BondId>, AlgebraError> {
     let mut out = Vec::with_capacity(classes.len());
     for (slot, bonds) in &classes.members {
-        let mut setters = bonds
-            .iter()
-            .filter(|b| !shares(graph.element(setter(graph, strokes, **b, *slot)).kind, *slot));
+        let mut setters = bonds.iter().filter(|b| {
+            !shares(
+                graph.element(setter(graph, strokes, **b, *slot)).kind,
+                *slot,
+            )
+        });
         let first = setters.next();
         let second = setters.next();
         match (first, second) {
             (Some(b), None) => out.push(*b),
             _ => {
                 let (name, _) = slot_name(graph, bonds[0], *slot);
-                let how = if first.is_none() { "nothing sets it" } else { "two elements set it" };
+                let how = if first.is_none() {
+                    "nothing sets it"
+                } else {
+                    "two elements set it"
+                };
                 return Err(AlgebraError::CausalConflict {
                     element: name.to_string(),
                     symbol: "variable".to_string(),

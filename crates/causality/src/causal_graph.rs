@@ -46,10 +46,11 @@ pub enum Basis {
 /// What an arbitrary SCAP choice was made on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Choice {
-    /// An R element left free by sources and storage, put in conductance form
-    /// (`flow = φ(effort)`, stroke at the R).
+    /// An R element that sources, storage and preferences left free (see
+    /// [`crate::LoopChoice::Resistor`] for which form it gets).
     Resistor(ElementId),
-    /// A bond between junctions, TF or GY that nothing decided, stroked at its `To` end.
+    /// A bond between junctions, TF or GY that nothing decided (see
+    /// [`crate::LoopChoice::Bond`]).
     Bond(BondId),
 }
 

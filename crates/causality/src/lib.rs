@@ -68,17 +68,19 @@
 //! A form whose propagation would break a junction, TF or GY rule is never kept when the other
 //! form breaks none; only if both do is the default kept and its conflicts reported.
 //!
-//! Within each step elements are taken in **element name order**, and each junction's bonds
-//! in bond name order; propagation is a FIFO worklist. The result (strokes, bases, report)
+//! Within each step elements are taken in **element name order**, and each junction's bonds in
+//! the name order of the element at their other end (parallel bonds by bond name);
+//! propagation is a FIFO worklist. The result (strokes, bases, report)
 //! therefore depends only on the structure and the names, never on insertion order.
 //! Conflicts never stop the procedure: the conflicting stroke stays as the earlier decision
 //! left it and SCAP goes on, so every bond gets exactly one stroke.
 //!
 //! # Cost
-//! Linear in bonds + elements: each bond is stroked once, each stroke updates O(1) counters at
-//! its two ends, and a junction scans its bonds at most once. The two name sorts are
-//! O(n log n) and are skipped when insertion order already is name order. Causal paths in the
-//! report are cut after [`MAX_PATH_BONDS`] bonds.
+//! Linear in bonds + elements: each bond is stroked once (at most three times while an
+//! arbitrary choice tries both forms), each stroke updates O(1) counters at its two ends, and a
+//! junction scans its bonds at most once. The one sort, of element names, is O(n log n) and is
+//! skipped when insertion order already is name order. Causal paths in the report are cut
+//! after [`MAX_PATH_BONDS`] bonds. `cargo bench --bench scap` measures it up to 10⁶ bonds.
 //!
 //! # Crate features
 //! None.

@@ -18,10 +18,11 @@
 //! other ends, so the result depends on the names and the structure only, never on insertion
 //! order.
 //!
-//! Cost: each bond is assigned once; each assignment updates two O(1) counters and may
-//! enqueue an element; a junction scans its bonds at most once (when its variable becomes
-//! set, or when one bond is left). So SCAP is linear in bonds + elements; the name sorts are
-//! O(n log n) and skipped when insertion order already is name order.
+//! Cost: each bond is assigned once (up to three times during an arbitrary choice); each
+//! assignment updates two O(1) counters and may enqueue an element; a junction scans its bonds
+//! at most once (when its variable becomes set, or when one bond is left). So SCAP is linear in
+//! bonds + elements; the element name sort is O(n log n), skipped when insertion order already
+//! is name order.
 
 use crate::causal_graph::{Basis, CausalGraph, Causality, Choice};
 use crate::report::{AlgebraicLoop, Conflict, LoopChoice, OverriddenPreference};

@@ -333,7 +333,8 @@ fn a_ladder_of_resistors_needs_two_arbitrary_choices() {
     );
     let report = assign(&g).report().clone();
     assert!(report.is_valid());
-    let loops: Vec<(&str, Option<RPreference>, Vec<&str>, Vec<&str>)> = report
+    type Row<'a> = (&'a str, Option<RPreference>, Vec<&'a str>, Vec<&'a str>);
+    let loops: Vec<Row> = report
         .algebraic_loops
         .iter()
         .map(|l| {

@@ -93,6 +93,11 @@ pub enum CodegenError {
         /// Number of functions in the program.
         count: usize,
     },
+    /// A [`Workspace`](crate::Workspace) made by another model.
+    #[error(
+        "the workspace belongs to another compiled model; make one with `CompiledModel::workspace`"
+    )]
+    ForeignWorkspace,
     /// A requested output is not a variable of the model.
     #[error("`{name}` is not an output of the model")]
     UnknownOutput {

@@ -55,8 +55,9 @@ impl OptLevel {
 pub(crate) struct JitProgram {
     /// One entry point per tape, in order.
     pub(crate) functions: Vec<RawFn>,
-    /// The tables the code reads through baked-in pointers (boxed, so they never move).
-    _tables: Vec<Box<Table>>,
+    /// The tables the code reads through baked-in pointers (a boxed slice: never moves or
+    /// grows).
+    _tables: Box<[Table]>,
     /// The module owning the code pages. Never locked: the mutex only makes the owner `Sync`
     /// (`JITModule` holds a `RefCell`), since nothing touches the module after compilation.
     _module: Mutex<OwnedModule>,
@@ -96,23 +97,23 @@ pub(crate) fn compile(
     }
     let mut owned = OwnedModule(ManuallyDrop::new(JITModule::new(builder)));
     let module: &mut JITModule = &mut owned.0;
-    let mut tables: Vec<Box<Table>> = Vec::new();
+    // Every table of every tape, made before any address is taken, then never changed.
+    let tables: Box<[Table]> = tapes
+        .iter()
+        .flat_map(|t| t.tables.iter().cloned())
+        .collect();
+    let mut next_table = 0;
     let mut ids = Vec::with_capacity(tapes.len());
     let mut ctx = module.make_context();
     let mut builder_context = FunctionBuilderContext::new();
     let mut imports: HashMap<Import, FuncId> = HashMap::new();
     let signature = entry_signature(module);
     for (index, tape) in tapes.iter().enumerate() {
-        let table_addresses: Vec<i64> = tape
-            .tables
+        let table_addresses: Vec<i64> = tables[next_table..next_table + tape.tables.len()]
             .iter()
-            .map(|table| {
-                let boxed = Box::new(table.clone());
-                let address = &*boxed as *const Table as i64;
-                tables.push(boxed);
-                address
-            })
+            .map(|table| table as *const Table as i64)
             .collect();
+        next_table += tape.tables.len();
         let cranelift_error = |e: cranelift_module::ModuleError| CodegenError::Cranelift {
             function: tape.name.clone(),
             message: e.to_string(),
@@ -128,8 +129,17 @@ pub(crate) fn compile(
             refs: HashMap::new(),
         };
         let target = refs.module.target_config();
-        emit(&mut ctx.func, &mut builder_context, tape, &mut refs, &table_addresses, target)?;
-        module.define_function(id, &mut ctx).map_err(cranelift_error)?;
+        emit(
+            &mut ctx.func,
+            &mut builder_context,
+            tape,
+            &mut refs,
+            &table_addresses,
+            target,
+        )?;
+        module
+            .define_function(id, &mut ctx)
+            .map_err(cranelift_error)?;
         module.clear_context(&mut ctx);
         ids.push(id);
     }
@@ -168,13 +178,16 @@ fn build_isa(
     flags.set("opt_level", opt_level.flag()).map_err(setting)?;
     // cranelift-jit requires non-PIC code and long-range libcalls (rust-notes §6.3).
     flags.set("is_pic", "false").map_err(setting)?;
-    flags.set("use_colocated_libcalls", "false").map_err(setting)?;
+    flags
+        .set("use_colocated_libcalls", "false")
+        .map_err(setting)?;
     flags
         .set("enable_verifier", if verify { "true" } else { "false" })
         .map_err(setting)?;
-    let isa_builder = cranelift_native::builder().map_err(|reason| CodegenError::JitUnavailable {
-        reason: reason.to_string(),
-    })?;
+    let isa_builder =
+        cranelift_native::builder().map_err(|reason| CodegenError::JitUnavailable {
+            reason: reason.to_string(),
+        })?;
     isa_builder
         .finish(settings::Flags::new(flags))
         .map_err(|e| CodegenError::JitUnavailable {
@@ -570,6 +583,7 @@ impl Emitter<'_, '_, '_> {
             other => return Err(self.unsupported(other)),
         };
         // NaN if either is NaN, else b if b < a (b > a for max), else a: see interp::min.
+        if pick == FloatCC::LessThan { return Ok(self.b.ins().fmin(a, b)); }
         let nan = self.constant(f64::NAN);
         let unordered = self.b.ins().fcmp(FloatCC::Unordered, a, b);
         let take_b = self.b.ins().fcmp(pick, b, a);
@@ -593,7 +607,10 @@ impl Emitter<'_, '_, '_> {
     }
 
     /// `offset + amplitude·sin(2π·f·t + phase)`, in the order of [`expr::func::sine`].
-    fn sine(&mut self, [t, amplitude, f, phase, offset]: [Value; 5]) -> Result<Value, CodegenError> {
+    fn sine(
+        &mut self,
+        [t, amplitude, f, phase, offset]: [Value; 5],
+    ) -> Result<Value, CodegenError> {
         let tau = self.constant(std::f64::consts::TAU);
         let w = self.b.ins().fmul(tau, f);
         let wt = self.b.ins().fmul(w, t);

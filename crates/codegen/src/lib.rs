@@ -6,13 +6,22 @@
 #![deny(missing_docs)]
 
 mod error;
+#[cfg(test)]
+mod fixtures;
 mod interp;
 mod jit;
 mod layout;
 mod lower;
+mod model;
+mod newton;
 mod program;
 
 pub use error::CodegenError;
 pub use jit::OptLevel;
 pub use layout::{Layout, Slot};
-pub use program::{Args, Backend, CompileConfig, CompiledFunction, FunctionId, Program, ProgramBuilder, Scratch, compile, compile_with};
+pub use model::{CompiledModel, ModelConfig, Workspace};
+pub use newton::NewtonConfig;
+pub use program::{
+    Args, Backend, CompileConfig, CompiledFunction, FunctionId, Program, ProgramBuilder, Scratch,
+    compile, compile_with,
+};

@@ -140,7 +140,11 @@ fn check_root(pool: &ExprPool, function: &str, root: ExprId) -> Result<(), Codeg
     if pool.get(root).is_none() {
         return Err(CodegenError::InvalidExpression {
             function: function.to_string(),
-            detail: format!("root {} is not a node of the pool ({} nodes)", root.0, pool.len()),
+            detail: format!(
+                "root {} is not a node of the pool ({} nodes)",
+                root.0,
+                pool.len()
+            ),
         });
     }
     Ok(())
@@ -159,7 +163,11 @@ fn needed_bindings<'a>(
     layout: &'a Layout,
     roots: &[ExprId],
 ) -> Vec<(&'a str, ExprId)> {
-    let valid: Vec<ExprId> = roots.iter().copied().filter(|r| pool.get(*r).is_some()).collect();
+    let valid: Vec<ExprId> = roots
+        .iter()
+        .copied()
+        .filter(|r| pool.get(*r).is_some())
+        .collect();
     let mut needed: HashSet<String> = pool.free_vars_all(&valid).into_iter().collect();
     let mut out = Vec::new();
     for (name, value) in layout.bindings().iter().rev() {
@@ -318,7 +326,10 @@ mod tests {
         assert!(err.to_string().contains("root 999 is not a node"), "{err}");
         let a = pool.var("a");
         let err = lower(&pool, "rhs", &[(a, 0), (a, 0)], &layout).unwrap_err();
-        assert_eq!(err.to_string(), "output 0 of function `rhs` is written twice");
+        assert_eq!(
+            err.to_string(),
+            "output 0 of function `rhs` is written twice"
+        );
         // A binding that reads a later binding.
         let mut pool = ExprPool::new();
         let u = pool.parse("w + 1").unwrap();
@@ -328,6 +339,9 @@ mod tests {
         layout.bind("u", u).unwrap();
         layout.bind("w", w).unwrap();
         let err = lower(&pool, "rhs", &[(e, 0)], &layout).unwrap_err();
-        assert_eq!(err.to_string(), "`w` is used before it is defined in function `rhs`");
+        assert_eq!(
+            err.to_string(),
+            "`w` is used before it is defined in function `rhs`"
+        );
     }
 }

@@ -124,7 +124,11 @@ impl<'p> ProgramBuilder<'p> {
     /// Compile every function added.
     pub fn build(self, config: &CompileConfig) -> Result<Program, CodegenError> {
         let engine = match config.backend {
-            Backend::Jit => Engine::Jit(jit::compile(&self.tapes, config.opt_level, config.verify)?),
+            Backend::Jit => Engine::Jit(Box::new(jit::compile(
+                &self.tapes,
+                config.opt_level,
+                config.verify,
+            )?)),
             Backend::Interpreter => Engine::Interpreter,
         };
         let scratch_len = self.tapes.iter().map(|t| t.ops.len()).max().unwrap_or(0);
@@ -138,7 +142,7 @@ impl<'p> ProgramBuilder<'p> {
 
 #[derive(Debug)]
 enum Engine {
-    Jit(JitProgram),
+    Jit(Box<JitProgram>),
     Interpreter,
 }
 
@@ -336,5 +340,234 @@ impl CompiledFunction {
     /// The back end.
     pub fn backend(&self) -> Backend {
         self.program.backend()
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use expr::Func;
+    use proptest::prelude::*;
+    use std::f64::consts::{FRAC_PI_4, SQRT_2};
+
+    const NAN: f64 = f64::NAN;
+    const INF: f64 = f64::INFINITY;
+
+    /// `(expression, [t, x, k, w], expected)`: one case per node kind and edge, stated once
+    /// and run through both back ends (`t` time, `x` state, `k` parameter, `w` unknown).
+    const CASES: &[(&str, [f64; 4], f64)] = &[
+        ("2.5", [0.0; 4], 2.5),
+        ("t + x + k + w", [1.0, 2.0, 4.0, 8.0], 15.0),
+        ("-x", [0.0, 2.0, 0.0, 0.0], -2.0),
+        ("-x", [0.0; 4], -0.0),
+        ("x - k", [0.0, 1.0, 3.0, 0.0], -2.0),
+        ("x*k/w", [0.0, 3.0, 4.0, 8.0], 1.5),
+        ("x/k", [0.0, 1.0, 0.0, 0.0], INF),
+        ("x/k", [0.0, 0.0, 0.0, 0.0], NAN),
+        ("x^k", [0.0, 2.0, 0.5, 0.0], SQRT_2),
+        ("x^k", [0.0, -8.0, 1.0 / 3.0, 0.0], NAN),
+        ("pow(x, k)", [0.0, 2.0, 10.0, 0.0], 1024.0),
+        (
+            "(x < k) + 2*(x <= k) + 4*(x > k) + 8*(x >= k) + 16*(x == k) + 32*(x != k)",
+            [0.0, 1.0, 1.0, 0.0],
+            26.0,
+        ),
+        (
+            "(x < k) + 2*(x <= k) + 4*(x > k) + 8*(x >= k) + 16*(x == k) + 32*(x != k)",
+            [0.0, 1.0, 2.0, 0.0],
+            35.0,
+        ),
+        (
+            "(x < k) + 2*(x <= k) + 4*(x > k) + 8*(x >= k) + 16*(x == k) + 32*(x != k)",
+            [0.0, NAN, 2.0, 0.0],
+            32.0,
+        ),
+        ("if(x, 1, 2)", [0.0, 0.0, 0.0, 0.0], 2.0),
+        ("if(x, 1, 2)", [0.0, -0.0, 0.0, 0.0], 2.0),
+        ("if(x, 1, 2)", [0.0, NAN, 0.0, 0.0], 1.0),
+        ("if(x, 1, 2)", [0.0, -0.5, 0.0, 0.0], 1.0),
+        ("sqrt(x)", [0.0, 16.0, 0.0, 0.0], 4.0),
+        ("sqrt(x)", [0.0, -1.0, 0.0, 0.0], NAN),
+        ("abs(x)", [0.0, -0.0, 0.0, 0.0], 0.0),
+        ("abs(x)", [0.0, -INF, 0.0, 0.0], INF),
+        ("sign(x)", [0.0, -3.0, 0.0, 0.0], -1.0),
+        ("sign(x)", [0.0, 1e-310, 0.0, 0.0], 1.0),
+        ("sign(x)", [0.0, 0.0, 0.0, 0.0], 0.0),
+        ("sign(x)", [0.0, -0.0, 0.0, 0.0], -0.0),
+        ("sign(x)", [0.0, NAN, 0.0, 0.0], NAN),
+        ("ssqrt(x)", [0.0, -9.0, 0.0, 0.0], -3.0),
+        ("ssqrt(x)", [0.0, 4.0, 0.0, 0.0], 2.0),
+        ("ssqrt(x)", [0.0, -0.0, 0.0, 0.0], -0.0),
+        ("min(x, k, w)", [0.0, 3.0, 1.0, 2.0], 1.0),
+        ("max(x, k, w)", [0.0, 3.0, 1.0, 2.0], 3.0),
+        ("min(x, k)", [0.0, 1.0, NAN, 0.0], NAN),
+        ("max(x, k)", [0.0, NAN, 1.0, 0.0], NAN),
+        ("min(x, k)", [0.0, 0.0, -0.0, 0.0], 0.0),
+        ("min(x, k)", [0.0, -0.0, 0.0, 0.0], -0.0),
+        ("max(x, k)", [0.0, 0.0, -0.0, 0.0], 0.0),
+        ("exp(x) + ln(k)", [0.0, 0.0, 1.0, 0.0], 1.0),
+        ("ln(x)", [0.0, 0.0, 0.0, 0.0], -INF),
+        ("sin(x) + cos(x) + tan(x)", [0.0; 4], 1.0),
+        ("tanh(x)", [0.0, INF, 0.0, 0.0], 1.0),
+        ("atan2(x, k)", [0.0, 1.0, 1.0, 0.0], FRAC_PI_4),
+        ("step(t, 1, 2, 5)", [0.999, 0.0, 0.0, 0.0], 2.0),
+        ("step(t, 1, 2, 5)", [1.0, 0.0, 0.0, 0.0], 5.0),
+        ("step(t, 1, 2, 5)", [NAN, 0.0, 0.0, 0.0], 5.0),
+        ("ramp(t, 1, 2, 0, 4)", [0.5, 0.0, 0.0, 0.0], 0.0),
+        ("ramp(t, 1, 2, 0, 4)", [2.0, 0.0, 0.0, 0.0], 2.0),
+        ("ramp(t, 1, 2, 0, 4)", [3.0, 0.0, 0.0, 0.0], 4.0),
+        ("ramp(t, 1, 0, 0, 4)", [1.0, 0.0, 0.0, 0.0], 4.0),
+        ("sine(t, 2, 1, 0, 1)", [0.0; 4], 1.0),
+        ("sine(t, 2, 1, 0, 1)", [0.25, 0.0, 0.0, 0.0], 3.0),
+        ("cd(x)", [0.0, 0.5, 0.0, 0.0], 1.0),
+        ("cd(x)", [0.0, -1.0, 0.0, 0.0], 0.0),
+        ("cd(x)", [0.0, 10.0, 0.0, 0.0], 3.0),
+        ("cd(x)", [0.0, NAN, 0.0, 0.0], NAN),
+        ("cd'(x)", [0.0, 2.0, 0.0, 0.0], 0.5),
+        ("cd'(x)", [0.0, -1.0, 0.0, 0.0], 0.0),
+        ("cd'(x)", [0.0, 1.0, 0.0, 0.0], 0.5),
+    ];
+
+    fn layout() -> Layout {
+        let mut layout = Layout::new();
+        layout.time("t").unwrap();
+        layout.state("x").unwrap();
+        layout.parameter("k").unwrap();
+        layout.unknown("w").unwrap();
+        layout
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn every_node_kind_on_both_backends() {
+        let mut pool = ExprPool::new();
+        pool.define_table("cd", vec![0.0, 1.0, 3.0], vec![0.0, 2.0, 3.0])
+            .unwrap();
+        let roots: Vec<(ExprId, usize)> = CASES
+            .iter()
+            .enumerate()
+            .map(|(i, (text, _, _))| (pool.parse(text).unwrap(), i))
+            .collect();
+        for backend in [Backend::Jit, Backend::Interpreter] {
+            let mut builder = ProgramBuilder::new(&pool);
+            let f = builder.add("cases", &roots, &layout()).unwrap();
+            let program = builder
+                .build(&CompileConfig::with_backend(backend))
+                .unwrap();
+            let mut scratch = program.scratch();
+            let mut out = vec![0.0; CASES.len()];
+            for (i, (text, [t, x, k, w], expected)) in CASES.iter().enumerate() {
+                let args = Args {
+                    t: *t,
+                    x: &[*x],
+                    p: &[*k],
+                    z: &[*w],
+                };
+                program.eval(f, args, &mut out, &mut scratch).unwrap();
+                assert!(
+                    same(out[i], *expected),
+                    "{backend:?}: {text} at {:?} = {:?}, expected {expected:?}",
+                    [t, x, k, w],
+                    out[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn length_and_function_errors() {
+        let mut pool = ExprPool::new();
+        let e = pool.parse("x + k").unwrap();
+        let mut builder = ProgramBuilder::new(&pool);
+        let f = builder.add("f", &[(e, 0)], &layout()).unwrap();
+        let program = builder.build(&CompileConfig::default()).unwrap();
+        let mut scratch = program.scratch();
+        let args = Args {
+            t: 0.0,
+            x: &[1.0, 2.0],
+            p: &[1.0],
+            z: &[0.0],
+        };
+        let err = program.eval(f, args, &mut [0.0], &mut scratch).unwrap_err();
+        assert_eq!(err.to_string(), "`x` of `f` has length 2, expected 1");
+        let err = program
+            .eval(FunctionId(3), args, &mut [0.0], &mut scratch)
+            .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "function 3 does not exist (the program has 1)"
+        );
+        assert_eq!((program.len(), program.output_len(f).unwrap()), (1, 1));
+        assert_eq!(program.operation_count(f).unwrap(), 3);
+    }
+
+    #[test]
+    fn dropping_a_program_frees_its_module() {
+        // Compiling and dropping many modules must not keep their code pages (a plain
+        // `JITModule` drop leaks them); the RSS check is in tests/memory.rs.
+        let mut pool = ExprPool::new();
+        let e = pool.parse("tanh(x)*k").unwrap();
+        for _ in 0..20 {
+            let mut f = compile(&pool, &[(e, 0)], &layout()).unwrap();
+            let mut out = [0.0];
+            f.call(0.0, &[0.0], &[2.0], &[0.0], &mut out).unwrap();
+            assert_eq!(out, [0.0]);
+        }
+    }
+
+    fn any_f64() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            any::<u64>().prop_map(f64::from_bits),
+            prop::sample::select(vec![
+                0.0, -0.0, 1.0, -1.0, 0.5, 1e300, 5e-324, INF, -INF, NAN
+            ]),
+            -10.0..10.0f64,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Each function of `expr::func` and each operator, at arbitrary bits, on both back
+        /// ends, against `expr`'s own definitions.
+        #[test]
+        fn functions_match_expr_at_any_bits(a in any_f64(), b in any_f64(), c in any_f64()) {
+            let mut pool = ExprPool::new();
+            let (x, k, w) = (pool.var("x"), pool.var("k"), pool.var("w"));
+            let mut roots = Vec::new();
+            let mut expected = Vec::new();
+            for func in Func::ALL {
+                let args: Vec<ExprId> = match func.arity() {
+                    expr::Arity::AtLeast(_) => vec![x, k, w],
+                    expr::Arity::Exact(n) => [x, k, w, x, k].into_iter().take(n).collect(),
+                };
+                let values: Vec<f64> = [a, b, c, a, b].into_iter().take(args.len()).collect();
+                roots.push(pool.call(func, &args));
+                expected.push(expr::func::apply(func, &values));
+            }
+            for op in [expr::BinaryOp::Add, expr::BinaryOp::Sub, expr::BinaryOp::Mul, expr::BinaryOp::Div, expr::BinaryOp::Pow] {
+                roots.push(pool.binary(op, x, k));
+                expected.push(op.apply(a, b));
+            }
+            for op in expr::CmpOp::ALL {
+                roots.push(pool.compare(op, x, k));
+                expected.push(op.apply(a, b));
+            }
+            let outputs: Vec<(ExprId, usize)> = roots.iter().copied().enumerate().map(|(i, r)| (r, i)).collect();
+            let mut builder = ProgramBuilder::new(&pool);
+            let f = builder.add("all", &outputs, &layout()).unwrap();
+            for backend in [Backend::Jit, Backend::Interpreter] {
+                let program = builder.clone().build(&CompileConfig::with_backend(backend)).unwrap();
+                let mut out = vec![0.0; roots.len()];
+                let args = Args { t: a, x: &[a], p: &[b], z: &[c] };
+                program.eval(f, args, &mut out, &mut program.scratch()).unwrap();
+                for (i, (got, want)) in out.iter().zip(&expected).enumerate() {
+                    prop_assert!(same(*got, *want), "{:?} root {}: {:?} vs {:?}", backend, pool.display(roots[i]), got, want);
+                }
+            }
+        }
     }
 }

@@ -101,10 +101,15 @@ fn new_pool() -> ExprPool {
     let mut pool = ExprPool::new();
     let tables = [
         ("cd", vec![0.0, 1.0, 3.0], vec![0.0, 2.0, 3.0]),
-        ("area", vec![-1e3, 0.0, 1e-3, 5.0], vec![4.0, -1.0, 1e-9, 7.5]),
+        (
+            "area",
+            vec![-1e3, 0.0, 1e-3, 5.0],
+            vec![4.0, -1.0, 1e-9, 7.5],
+        ),
     ];
     for (name, xs, ys) in tables {
-        pool.define_table(name, xs, ys).expect("the test tables are valid");
+        pool.define_table(name, xs, ys)
+            .expect("the test tables are valid");
     }
     pool
 }
@@ -172,7 +177,10 @@ fn operation(rng: &mut Rng, pool: &mut ExprPool, nodes: &[ExprId]) -> ExprId {
             // Input functions read the time as their first argument, as models write them.
             let args: Vec<ExprId> = (0..n)
                 .map(|i| {
-                    if i == 0 && matches!(func, Func::Step | Func::Ramp | Func::Sine) && rng.chance(70) {
+                    if i == 0
+                        && matches!(func, Func::Step | Func::Ramp | Func::Sine)
+                        && rng.chance(70)
+                    {
                         t
                     } else {
                         pick(rng)
@@ -194,7 +202,8 @@ struct Batch {
     interpreter: Program,
 }
 
-fn batch(rng: &mut Rng) -> Batch {
+/// `verify` runs Cranelift's IR verifier too (a quarter of the compile time in the dev profile).
+fn batch(rng: &mut Rng, verify: bool) -> Batch {
     let mut pool = new_pool();
     // Distinct roots: hash-consing merges expressions that come out equal.
     let mut seen = std::collections::HashSet::new();
@@ -221,14 +230,15 @@ fn batch(rng: &mut Rng) -> Batch {
         functions.push((id, range));
     }
     let interpreter_builder = builder.clone();
-    let t0 = std::time::Instant::now();
     let jit = builder
-        .build(&CompileConfig { verify: false, ..CompileConfig::with_backend(Backend::Jit) })
+        .build(&CompileConfig {
+            verify,
+            ..CompileConfig::with_backend(Backend::Jit)
+        })
         .expect("the JIT compiles the generated expressions");
     let interpreter = interpreter_builder
         .build(&CompileConfig::with_backend(Backend::Interpreter))
         .expect("the interpreter accepts the generated expressions");
-    eprintln!("jit+interp build {:.3}", t0.elapsed().as_secs_f64());
     Batch {
         pool,
         roots,
@@ -253,11 +263,22 @@ fn check(rng: &mut Rng, batch: &Batch) -> usize {
     for _ in 0..POINTS {
         let v: Vec<f64> = VARIABLES.iter().map(|_| rng.value()).collect();
         let value_of = |name: &str| VARIABLES.iter().position(|&n| n == name).map(|i| v[i]);
-        let reference = evaluator.eval(&value_of).expect("every variable has a value").to_vec();
-        let args = Args { t: v[0], x: &v[1..3], p: &v[3..5], z: &v[5..6] };
+        let reference = evaluator
+            .eval(&value_of)
+            .expect("every variable has a value")
+            .to_vec();
+        let args = Args {
+            t: v[0],
+            x: &v[1..3],
+            p: &v[3..5],
+            z: &v[5..6],
+        };
         for &(id, ref range) in &batch.functions {
             let n = range.len();
-            batch.jit.eval(id, args, &mut jit_out[..n], &mut jit_scratch).expect("lengths match");
+            batch
+                .jit
+                .eval(id, args, &mut jit_out[..n], &mut jit_scratch)
+                .expect("lengths match");
             batch
                 .interpreter
                 .eval(id, args, &mut interp_out[..n], &mut interp_scratch)
@@ -285,15 +306,11 @@ fn shard(index: usize) {
     let mut rng = Rng(0x4879_6472_6f62_6f6e ^ index as u64);
     let modules = EXPRESSIONS / SHARDS / PER_MODULE;
     let mut cases = 0;
-    let (mut tb, mut tc) = (0.0, 0.0);
     for _ in 0..modules {
-        let t0 = std::time::Instant::now();
-        let batch = batch(&mut rng);
-        let t1 = std::time::Instant::now();
+        // The verifier checks the IR of one shard; the others save its cost.
+        let batch = batch(&mut rng, index == 0);
         cases += check(&mut rng, &batch);
-        tb += (t1 - t0).as_secs_f64(); tc += t1.elapsed().as_secs_f64();
     }
-    eprintln!("build {tb:.2} check {tc:.2}");
     assert_eq!(cases, modules * PER_MODULE * POINTS);
 }
 

@@ -322,8 +322,13 @@ impl BondGraph {
 
     /// How many power bonds meet at an element.
     pub fn degree(&self, element: ElementId) -> usize {
-        self.graph.edges_directed(element, Direction::Outgoing).count()
-            + self.graph.edges_directed(element, Direction::Incoming).count()
+        self.graph
+            .edges_directed(element, Direction::Outgoing)
+            .count()
+            + self
+                .graph
+                .edges_directed(element, Direction::Incoming)
+                .count()
     }
 
     /// Every element in index (insertion) order.

@@ -124,7 +124,8 @@ impl ElementKind {
     }
 
     /// The symbols [`ElementKind::from_symbol`] accepts, for error messages.
-    pub const SYMBOLS: &'static str = "Se (SE, SP), MSe, Sf (SQ, Sw), MSf, R, MR, C, MC, I, MI, TF, MTF, GY, MGY, 0, 1";
+    pub const SYMBOLS: &'static str =
+        "Se (SE, SP), MSe, Sf (SQ, Sw), MSf, R, MR, C, MC, I, MI, TF, MTF, GY, MGY, 0, 1";
 
     /// How many power bonds the kind takes.
     pub fn ports(self) -> PortCount {

@@ -129,7 +129,10 @@ fn laws_must_fit_their_element() {
     let ca = g.element_by_name("Ca").unwrap();
     g.element_mut(ca).unwrap().preference = Some(RPreference::Conductance);
     let message = g.validate().unwrap_err().to_string();
-    assert!(message.contains("R `Rf` cannot have a capacitance law"), "{message}");
+    assert!(
+        message.contains("R `Rf` cannot have a capacitance law"),
+        "{message}"
+    );
     assert!(message.contains("C `Ca` is not an R"), "{message}");
 }
 

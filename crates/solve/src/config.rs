@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SolveError;
 
 /// Which integrator to run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum Solver {
     /// Classical 4th-order Runge–Kutta at a fixed step `dt` (seconds): the book's CSSL default,
     /// for reproducing its runs. Tolerances are ignored; steps land on `t0 + k·dt` and on `t_end`.
@@ -15,16 +15,11 @@ pub enum Solver {
     },
     /// Adaptive explicit Dormand–Prince 5(4) with FSAL, Hairer's PI step control and 4th-order
     /// dense output: the default for non-stiff models.
+    #[default]
     Dopri5,
     /// Adaptive linearly implicit Rodas4 (Hairer–Wanner), L-stable and stiffly accurate, with the
     /// model's Jacobian and 3rd-order dense output: for stiff models.
     Stiff,
-}
-
-impl Default for Solver {
-    fn default() -> Self {
-        Self::Dopri5
-    }
 }
 
 /// A tolerance that is the same for every state or given per state.
@@ -61,7 +56,11 @@ impl Tolerance {
                 )));
             }
         };
-        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v >= min)) {
+        if let Some((i, v)) = values
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v >= min))
+        {
             return Err(SolveError::InvalidInput(format!(
                 "{what} for state {i} is {v}; it must be finite and at least {min:e}"
             )));
@@ -109,7 +108,11 @@ impl Default for Config {
 impl Config {
     /// The default settings with these scalar tolerances.
     pub fn with_tolerances(rtol: f64, atol: f64) -> Self {
-        Self { rtol: rtol.into(), atol: atol.into(), ..Self::default() }
+        Self {
+            rtol: rtol.into(),
+            atol: atol.into(),
+            ..Self::default()
+        }
     }
 }
 
@@ -139,10 +142,10 @@ impl Settings {
         if !(config.h_min.is_finite() && config.h_min >= 0.0 && config.h_min <= h_max) {
             return Err(bad("h_min (it must be in [0, h_max])", config.h_min));
         }
-        if let Some(h0) = config.h0 {
-            if !(h0.is_finite() && h0 > 0.0) {
-                return Err(bad("h0", h0));
-            }
+        if let Some(h0) = config.h0
+            && !(h0.is_finite() && h0 > 0.0)
+        {
+            return Err(bad("h0", h0));
         }
         if !(config.event_rtol.is_finite() && config.event_rtol > 0.0) {
             return Err(bad("event_rtol", config.event_rtol));
@@ -168,14 +171,21 @@ mod tests {
         let t = Tolerance::PerState(vec![1e-6, 1e-9]);
         assert_eq!(t.expand(2, "atol", 0.0).ok(), Some(vec![1e-6, 1e-9]));
         let err = t.expand(3, "atol", 0.0).err().map(|e| e.to_string());
-        assert_eq!(err.as_deref(), Some("invalid solver input: atol has 2 values but the model has 3 states"));
+        assert_eq!(
+            err.as_deref(),
+            Some("invalid solver input: atol has 2 values but the model has 3 states")
+        );
         let negative = Tolerance::Scalar(-1.0).expand(1, "atol", 0.0);
         assert!(negative.is_err());
     }
 
     #[test]
     fn settings_reject_nonsense() {
-        let bad_hmin = Config { h_min: 2.0, h_max: Some(1.0), ..Config::default() };
+        let bad_hmin = Config {
+            h_min: 2.0,
+            h_max: Some(1.0),
+            ..Config::default()
+        };
         assert!(Settings::new(&bad_hmin, 1, 0.0, 1.0).is_err());
         let bad_rtol = Config::with_tolerances(0.0, 1e-9);
         assert!(Settings::new(&bad_rtol, 1, 0.0, 1.0).is_err());

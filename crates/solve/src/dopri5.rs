@@ -125,12 +125,14 @@ impl Dopri5 {
         ctx.eval(t + h, y, k6)?;
         let y1 = &mut self.y1;
         for i in 0..x.len() {
-            y1[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            y1[i] =
+                x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         ctx.eval(t + h, y1, k7)?;
         // The embedded error estimate, reusing `tmp`.
         for i in 0..x.len() {
-            y[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            y[i] =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
         Ok(ctx.error_norm(y, x, y1))
     }
@@ -147,14 +149,20 @@ impl Dopri5 {
             r1[i] = ydiff;
             r2[i] = bspl;
             r3[i] = ydiff - h * k7[i] - bspl;
-            r4[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            r4[i] =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
         self.dense_ready = true;
     }
 }
 
 impl Stepper for Dopri5 {
-    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+    fn start<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Failure> {
         self.t = t;
         self.t_prev = t;
         self.h_last = 0.0;
@@ -185,7 +193,15 @@ impl Stepper for Dopri5 {
             if last {
                 h = t_end - self.t;
             }
-            let err = self.attempt(ctx, h)?;
+            let err = match self.attempt(ctx, h) {
+                Ok(err) => err,
+                Err(f) if ctx.may_retry(&f) => {
+                    self.rejected = true;
+                    self.h = (0.25 * h).max(ctx.settings.h_min);
+                    continue;
+                }
+                Err(f) => return Err(f),
+            };
             let fac11 = err.powf(EXPO1);
             if err <= 1.0 {
                 let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
@@ -226,6 +242,15 @@ impl Stepper for Dopri5 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn rollback(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.x_prev);
+        self.k.swap(0, 6);
+        self.t = self.t_prev;
+        self.h = self.h_last;
+        self.h_last = 0.0;
+        self.dense_ready = false;
     }
 
     fn interpolate(&mut self, t: f64, out: &mut [f64]) {

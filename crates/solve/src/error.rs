@@ -79,7 +79,9 @@ pub enum SolveError {
         last: LastGood,
     },
     /// The stiff method's iteration matrix `I/(hγ) − J` stayed singular after halving the step.
-    #[error("the iteration matrix I/(h·γ) − J is singular at t = {t:e} s even with h = {h:e} s; {last}")]
+    #[error(
+        "the iteration matrix I/(h·γ) − J is singular at t = {t:e} s even with h = {h:e} s; {last}"
+    )]
     SingularMatrix {
         /// Time the failing step started from.
         t: f64,
@@ -106,17 +108,37 @@ pub(crate) enum Quantity {
 /// A failure inside an integrator; the driver adds names and the last good state.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Failure {
-    Rhs { t: f64, message: String },
-    NonFinite { t: f64, quantity: Quantity, value: f64 },
-    StepTooSmall { t: f64, h: f64 },
-    TooManySteps { t: f64 },
-    Singular { t: f64, h: f64 },
+    Rhs {
+        t: f64,
+        message: String,
+    },
+    NonFinite {
+        t: f64,
+        quantity: Quantity,
+        value: f64,
+    },
+    StepTooSmall {
+        t: f64,
+        h: f64,
+    },
+    TooManySteps {
+        t: f64,
+    },
+    Singular {
+        t: f64,
+        h: f64,
+    },
 }
 
 impl Failure {
     /// The public error, with state names and the last good point.
     pub(crate) fn into_error(self, last: LastGood, h_min: f64, max_steps: u64) -> SolveError {
-        let name = |i: usize| last.names.get(i).cloned().unwrap_or_else(|| format!("x[{i}]"));
+        let name = |i: usize| {
+            last.names
+                .get(i)
+                .cloned()
+                .unwrap_or_else(|| format!("x[{i}]"))
+        };
         match self {
             Self::Rhs { t, message } => SolveError::Rhs { t, message, last },
             Self::NonFinite { t, quantity, value } => {
@@ -124,9 +146,16 @@ impl Failure {
                     Quantity::Derivative(i) => format!("d{}/dt", name(i)),
                     Quantity::State(i) => format!("state {}", name(i)),
                     Quantity::Event(i) => format!("event function {i}"),
-                    Quantity::Jacobian(r, c) => format!("Jacobian entry ∂(d{}/dt)/∂{}", name(r), name(c)),
+                    Quantity::Jacobian(r, c) => {
+                        format!("Jacobian entry ∂(d{}/dt)/∂{}", name(r), name(c))
+                    }
                 };
-                SolveError::NonFinite { t, quantity, value, last }
+                SolveError::NonFinite {
+                    t,
+                    quantity,
+                    value,
+                    last,
+                }
             }
             Self::StepTooSmall { t, h } => SolveError::StepSizeTooSmall { t, h, h_min, last },
             Self::TooManySteps { t } => SolveError::TooManySteps { t, max_steps, last },
@@ -141,7 +170,11 @@ pub(crate) fn first_non_finite(values: &[f64]) -> Option<(usize, f64)> {
     if values.iter().all(|v| v.is_finite()) {
         None
     } else {
-        values.iter().copied().enumerate().find(|(_, v)| !v.is_finite())
+        values
+            .iter()
+            .copied()
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
     }
 }
 
@@ -150,18 +183,34 @@ mod tests {
     use super::*;
 
     fn last() -> LastGood {
-        LastGood { t: 0.25, names: vec!["P".into(), "v".into()], values: vec![1.5e7, 0.125] }
+        LastGood {
+            t: 0.25,
+            names: vec!["P".into(), "v".into()],
+            values: vec![1.5e7, 0.125],
+        }
     }
 
     #[test]
     fn messages_name_the_state_time_and_last_values() {
-        let e = Failure::NonFinite { t: 0.5, quantity: Quantity::Derivative(1), value: f64::NAN };
+        let e = Failure::NonFinite {
+            t: 0.5,
+            quantity: Quantity::Derivative(1),
+            value: f64::NAN,
+        };
         assert_eq!(
             e.into_error(last(), 0.0, 10).to_string(),
             "dv/dt is NaN at t = 5e-1 s; last good state at t = 2.5e-1 s: P = 1.5e7, v = 1.25e-1"
         );
-        let j = Failure::NonFinite { t: 0.5, quantity: Quantity::Jacobian(0, 1), value: f64::INFINITY };
-        assert!(j.into_error(last(), 0.0, 10).to_string().starts_with("Jacobian entry ∂(dP/dt)/∂v is inf"));
+        let j = Failure::NonFinite {
+            t: 0.5,
+            quantity: Quantity::Jacobian(0, 1),
+            value: f64::INFINITY,
+        };
+        assert!(
+            j.into_error(last(), 0.0, 10)
+                .to_string()
+                .starts_with("Jacobian entry ∂(dP/dt)/∂v is inf")
+        );
         let s = Failure::StepTooSmall { t: 1.0, h: 1e-9 }.into_error(last(), 1e-8, 10);
         assert!(matches!(s, SolveError::StepSizeTooSmall { h_min, .. } if h_min == 1e-8));
     }
@@ -169,6 +218,9 @@ mod tests {
     #[test]
     fn first_non_finite_finds_the_index() {
         assert_eq!(first_non_finite(&[1.0, 2.0]), None);
-        assert_eq!(first_non_finite(&[1.0, f64::NEG_INFINITY, f64::NAN]), Some((1, f64::NEG_INFINITY)));
+        assert_eq!(
+            first_non_finite(&[1.0, f64::NEG_INFINITY, f64::NAN]),
+            Some((1, f64::NEG_INFINITY))
+        );
     }
 }

@@ -70,12 +70,6 @@ pub struct EventRecord {
     pub state: Vec<f64>,
 }
 
-/// A located crossing: the time on the new side, and whether any crossing there asks to stop.
-pub(crate) struct Hit {
-    pub(crate) time: f64,
-    pub(crate) stop: bool,
-}
-
 /// The event functions' work vectors and last values (allocated once per solve).
 pub(crate) struct EventTracker {
     specs: Vec<EventSpec>,
@@ -123,33 +117,50 @@ impl EventTracker {
     }
 
     /// Evaluates `g` into `out`, counted and checked.
-    fn eval_g<R: Rhs + ?Sized>(ctx: &mut Ctx<'_, R>, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), Failure> {
+    fn eval_g<R: Rhs + ?Sized>(
+        ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Failure> {
         ctx.stats.event_calls += 1;
         if let Err(e) = ctx.rhs.events(t, x, out) {
-            return Err(Failure::Rhs { t, message: format!("event functions: {}", e.message()) });
+            return Err(Failure::Rhs {
+                t,
+                message: format!("event functions: {}", e.message()),
+            });
         }
         match first_non_finite(out) {
             None => Ok(()),
-            Some((i, value)) => Err(Failure::NonFinite { t, quantity: Quantity::Event(i), value }),
+            Some((i, value)) => Err(Failure::NonFinite {
+                t,
+                quantity: Quantity::Event(i),
+                value,
+            }),
         }
     }
 
     /// Records `g` at a (re)start point.
-    pub(crate) fn reset<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+    pub(crate) fn reset<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Failure> {
         if self.is_empty() {
             return Ok(());
         }
         Self::eval_g(ctx, t, x, &mut self.g_prev)
     }
 
-    /// Checks the step just taken by `stepper`. On a crossing, locates the earliest one and
-    /// appends it (and any simultaneous ones) to `records`; otherwise moves on to the step's end.
-    pub(crate) fn check<R: Rhs + ?Sized, S: Stepper>(
+    /// Checks the step just taken by `stepper`: the earliest crossing time in it (on the new
+    /// side, within the tolerance), or `None`, in which case the tracker moves on to the step's
+    /// end. After a crossing the tracker stays at the step's start, so the step may be rolled back.
+    pub(crate) fn find<R: Rhs + ?Sized, S: Stepper>(
         &mut self,
         ctx: &mut Ctx<'_, R>,
         stepper: &mut S,
-        records: &mut Vec<EventRecord>,
-    ) -> Result<Option<Hit>, Failure> {
+    ) -> Result<Option<f64>, Failure> {
         if self.is_empty() {
             return Ok(None);
         }
@@ -162,26 +173,53 @@ impl EventTracker {
                 earliest = Some(earliest.map_or(t, |e: f64| e.min(t)));
             }
         }
-        let Some(time) = earliest else {
+        if earliest.is_none() {
             std::mem::swap(&mut self.g_prev, &mut self.g_new);
-            return Ok(None);
-        };
-        stepper.interpolate(time, &mut self.x_try);
+        }
+        Ok(earliest)
+    }
+
+    /// Records every function that has crossed by `time` (found by [`find`](Self::find) in the
+    /// stepper's last step) into `records`; returns whether any of them asks to stop. The state at
+    /// `time` is then [`event_state`](Self::event_state).
+    pub(crate) fn record<R: Rhs + ?Sized, S: Stepper>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        stepper: &mut S,
+        time: f64,
+        records: &mut Vec<EventRecord>,
+    ) -> Result<bool, Failure> {
+        if time == stepper.t() {
+            self.x_try.copy_from_slice(stepper.x());
+        } else {
+            stepper.interpolate(time, &mut self.x_try);
+        }
         Self::eval_g(ctx, time, &self.x_try, &mut self.g_try)?;
         let mut stop = false;
         for i in 0..self.specs.len() {
+            // The located function's own root search ended on the new side at `time` with this
+            // same interpolation, so it is always among them.
             if crossed(self.specs[i].direction, self.g_prev[i], self.g_try[i]) {
                 stop |= self.specs[i].action == EventAction::Stop;
-                records.push(EventRecord { index: i, time, state: self.x_try.clone() });
+                records.push(EventRecord {
+                    index: i,
+                    time,
+                    state: self.x_try.clone(),
+                });
                 ctx.stats.events += 1;
             }
         }
-        Ok(Some(Hit { time, stop }))
+        Ok(stop)
     }
 
-    /// The state of the last located event (valid right after [`check`](Self::check) found one).
+    /// The state of the last recorded event.
     pub(crate) fn event_state(&self) -> &[f64] {
         &self.x_try
+    }
+
+    /// The event time tolerance, in seconds.
+    pub(crate) fn tol(&self) -> f64 {
+        self.tol
     }
 
     /// Narrows the crossing of function `i` in `(a, b)` by Illinois regula falsi; returns the
@@ -201,7 +239,11 @@ impl EventTracker {
                 break;
             }
             let secant = (a * gb - b * ga) / (gb - ga);
-            let mut c = if secant > a && secant < b { secant } else { 0.5 * (a + b) };
+            let mut c = if secant > a && secant < b {
+                secant
+            } else {
+                0.5 * (a + b)
+            };
             // Keep each probe at least a quarter-tolerance inside, so the bracket always shrinks.
             c = c.clamp(a + 0.25 * self.tol, b - 0.25 * self.tol);
             stepper.interpolate(c, &mut self.x_try);
@@ -234,7 +276,10 @@ mod tests {
         assert!(crossed(Direction::Rising, -1.0, 0.0));
         assert!(crossed(Direction::Rising, -1.0, 2.0));
         assert!(!crossed(Direction::Rising, 1.0, -2.0));
-        assert!(!crossed(Direction::Rising, 0.0, 2.0), "leaving zero is not a crossing");
+        assert!(
+            !crossed(Direction::Rising, 0.0, 2.0),
+            "leaving zero is not a crossing"
+        );
         assert!(crossed(Direction::Falling, 1.0, -2.0));
         assert!(!crossed(Direction::Falling, -1.0, 2.0));
         assert!(crossed(Direction::Both, 1.0, -2.0) && crossed(Direction::Both, -1.0, 2.0));

@@ -18,7 +18,11 @@ pub(crate) struct DenseLu {
 impl DenseLu {
     /// Storage for `n × n` systems.
     pub(crate) fn new(n: usize) -> Self {
-        Self { n, lu: None, spare: Some(DMatrix::zeros(n, n)) }
+        Self {
+            n,
+            lu: None,
+            spare: Some(DMatrix::zeros(n, n)),
+        }
     }
 
     /// Factorises `diag·I − J` for the row-major `n × n` matrix `jac`; `false` when singular.

@@ -63,7 +63,11 @@ impl<'g> OutputWriter<'g> {
     pub(crate) fn new(grid: &'g [f64], x0: &[f64]) -> Self {
         let mut states = vec![vec![0.0; x0.len()]; grid.len()];
         states[0].copy_from_slice(x0);
-        Self { grid, states, next: 1 }
+        Self {
+            grid,
+            states,
+            next: 1,
+        }
     }
 
     /// Writes every grid time up to `t_limit` (inclusive) that the stepper's last step covers.

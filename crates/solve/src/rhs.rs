@@ -17,7 +17,9 @@ pub struct RhsError {
 impl RhsError {
     /// An error with this message (say what failed, e.g. "Newton did not converge on the loop of Rv").
     pub fn new(message: impl Into<String>) -> Self {
-        Self { message: message.into() }
+        Self {
+            message: message.into(),
+        }
     }
 
     /// The message given by the right-hand side.

@@ -44,12 +44,21 @@ impl Rk4 {
             k += 1.0;
             target = self.t0 + k * self.dt;
         }
-        if target >= t_end || t_end - target <= 1e-6 * self.dt { t_end } else { target }
+        if target >= t_end || t_end - target <= 1e-6 * self.dt {
+            t_end
+        } else {
+            target
+        }
     }
 }
 
 impl Stepper for Rk4 {
-    fn start<R: Rhs + ?Sized>(&mut self, _ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+    fn start<R: Rhs + ?Sized>(
+        &mut self,
+        _ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Failure> {
         self.t = t;
         self.t_prev = t;
         self.x.copy_from_slice(x);
@@ -98,6 +107,11 @@ impl Stepper for Rk4 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn rollback(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.x_prev);
+        self.t = self.t_prev;
     }
 
     fn interpolate(&mut self, t: f64, out: &mut [f64]) {

@@ -27,23 +27,83 @@ const D: [f64; 6] = [0.25, -0.1043, 0.1035, -0.362_000_000_000_002_3e-1, 0.0, 0.
 const A: [[f64; 5]; 6] = [
     [0.0; 5],
     [1.544, 0.0, 0.0, 0.0, 0.0],
-    [0.946_678_528_081_582_6, 0.255_701_169_898_328_4, 0.0, 0.0, 0.0],
-    [3.314_825_187_068_521, 2.896_124_015_972_201, 0.998_641_913_997_781_7, 0.0, 0.0],
-    [1.221_224_509_226_641, 6.019_134_481_288_629, 12.537_083_329_320_87, -0.687_886_036_105_895, 0.0],
-    [1.221_224_509_226_641, 6.019_134_481_288_629, 12.537_083_329_320_87, -0.687_886_036_105_895, 1.0],
+    [
+        0.946_678_528_081_582_6,
+        0.255_701_169_898_328_4,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        3.314_825_187_068_521,
+        2.896_124_015_972_201,
+        0.998_641_913_997_781_7,
+        0.0,
+        0.0,
+    ],
+    [
+        1.221_224_509_226_641,
+        6.019_134_481_288_629,
+        12.537_083_329_320_87,
+        -0.687_886_036_105_895,
+        0.0,
+    ],
+    [
+        1.221_224_509_226_641,
+        6.019_134_481_288_629,
+        12.537_083_329_320_87,
+        -0.687_886_036_105_895,
+        1.0,
+    ],
 ];
 /// `C` (row i: coefficients of `u_j/h` added to stage i's right-hand side).
 const CC: [[f64; 5]; 6] = [
     [0.0; 5],
     [-5.6688, 0.0, 0.0, 0.0, 0.0],
-    [-2.430_093_356_833_875, -0.206_359_915_709_191_5, 0.0, 0.0, 0.0],
-    [-0.107_352_905_815_137_5, -9.594_562_251_023_355, -20.470_286_148_096_16, 0.0, 0.0],
-    [7.496_443_313_967_647, -10.246_804_314_643_52, -33.999_903_528_199_05, 11.708_908_932_061_6, 0.0],
-    [8.083_246_795_921_522, -7.981_132_988_064_893, -31.521_594_328_743_71, 16.319_305_431_231_36, -6.058_818_238_834_054],
+    [
+        -2.430_093_356_833_875,
+        -0.206_359_915_709_191_5,
+        0.0,
+        0.0,
+        0.0,
+    ],
+    [
+        -0.107_352_905_815_137_5,
+        -9.594_562_251_023_355,
+        -20.470_286_148_096_16,
+        0.0,
+        0.0,
+    ],
+    [
+        7.496_443_313_967_647,
+        -10.246_804_314_643_52,
+        -33.999_903_528_199_05,
+        11.708_908_932_061_6,
+        0.0,
+    ],
+    [
+        8.083_246_795_921_522,
+        -7.981_132_988_064_893,
+        -31.521_594_328_743_71,
+        16.319_305_431_231_36,
+        -6.058_818_238_834_054,
+    ],
 ];
 /// Dense output: `x(θ) = (1−θ)x₀ + θ(x₁ + (1−θ)(Σ D2_j u_j + θ Σ D3_j u_j))`.
-const D2: [f64; 5] = [10.126_235_083_445_86, -7.487_995_877_610_167, -34.800_918_615_557_47, -7.992_771_707_568_823, 1.025_137_723_295_662];
-const D3: [f64; 5] = [-0.676_280_339_280_125_3, 6.087_714_651_680_015, 16.430_843_208_924_78, 24.767_225_114_183_86, -6.594_389_125_716_872];
+const D2: [f64; 5] = [
+    10.126_235_083_445_86,
+    -7.487_995_877_610_167,
+    -34.800_918_615_557_47,
+    -7.992_771_707_568_823,
+    1.025_137_723_295_662,
+];
+const D3: [f64; 5] = [
+    -0.676_280_339_280_125_3,
+    6.087_714_651_680_015,
+    16.430_843_208_924_78,
+    24.767_225_114_183_86,
+    -6.594_389_125_716_872,
+];
 
 const SAFE: f64 = 0.9;
 /// The step may grow to 6·h (`h/FAC_MIN`) and shrink to 0.2·h (`h/FAC_MAX`).
@@ -124,10 +184,19 @@ impl Rodas4 {
         let (t, n) = (self.t, self.n);
         ctx.stats.jacobian_calls += 1;
         match ctx.rhs.jacobian(t, &self.x, &mut self.jac) {
-            Some(Err(e)) => return Err(Failure::Rhs { t, message: format!("Jacobian: {}", e.message()) }),
+            Some(Err(e)) => {
+                return Err(Failure::Rhs {
+                    t,
+                    message: format!("Jacobian: {}", e.message()),
+                });
+            }
             Some(Ok(())) => {
                 if let Some((k, value)) = first_non_finite(&self.jac) {
-                    return Err(Failure::NonFinite { t, quantity: Quantity::Jacobian(k / n, k % n), value });
+                    return Err(Failure::NonFinite {
+                        t,
+                        quantity: Quantity::Jacobian(k / n, k % n),
+                        value,
+                    });
                 }
             }
             None => self.difference_jacobian(ctx)?,
@@ -147,7 +216,10 @@ impl Rodas4 {
 
     /// Forward-difference Jacobian, one evaluation per state (the increment is documented on
     /// [`Rhs::jacobian`]).
-    fn difference_jacobian<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+    fn difference_jacobian<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+    ) -> Result<(), Failure> {
         let (t, n) = (self.t, self.n);
         let sqrt_eps = f64::EPSILON.sqrt();
         self.fd_x.copy_from_slice(&self.x);
@@ -155,7 +227,10 @@ impl Rodas4 {
             let xj = self.x[j];
             self.seen[j] = self.seen[j].max(xj.abs());
             let floor = ctx.settings.atol[j] / ctx.settings.rtol[j];
-            let typical = self.seen[j].max((self.h * self.f0[j]).abs()).max(floor).max(1e-5);
+            let typical = self.seen[j]
+                .max((self.h * self.f0[j]).abs())
+                .max(floor)
+                .max(1e-5);
             let perturbed = xj + sqrt_eps * typical;
             let delta = perturbed - xj;
             self.fd_x[j] = perturbed;
@@ -170,7 +245,11 @@ impl Rodas4 {
 
     /// The six stages of a step of size `h` with the factorised matrix; returns the scaled error
     /// norm, or `None` when a linear solve was numerically singular.
-    fn stages<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64) -> Result<Option<f64>, Failure> {
+    fn stages<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        h: f64,
+    ) -> Result<Option<f64>, Failure> {
         let autonomous = ctx.rhs.is_autonomous();
         for i in 0..6 {
             let (done, rest) = self.u.split_at_mut(i);
@@ -202,7 +281,13 @@ impl Rodas4 {
     }
 
     /// Accepts the step of size `h` with error `err`: moves to the new point, chooses the next h.
-    fn accept<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64, err: f64, t_new: f64) -> Result<(), Failure> {
+    fn accept<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        h: f64,
+        err: f64,
+        t_new: f64,
+    ) -> Result<(), Failure> {
         let mut fac = (err.powf(0.25) / SAFE).clamp(FAC_MIN, FAC_MAX);
         self.accepted += 1;
         if self.accepted > 1 {
@@ -230,7 +315,12 @@ impl Rodas4 {
 }
 
 impl Stepper for Rodas4 {
-    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure> {
+    fn start<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Failure> {
         self.t = t;
         self.t_prev = t;
         self.h_last = 0.0;
@@ -266,7 +356,19 @@ impl Stepper for Rodas4 {
                 h = t_end - self.t;
             }
             ctx.stats.lu_factorisations += 1;
-            let err = if self.lu.factor_shifted(1.0 / (h * GAMMA), &self.jac) { self.stages(ctx, h)? } else { None };
+            let err = if self.lu.factor_shifted(1.0 / (h * GAMMA), &self.jac) {
+                match self.stages(ctx, h) {
+                    Ok(err) => err,
+                    Err(f) if ctx.may_retry(&f) => {
+                        self.rejected = true;
+                        self.h = (0.25 * h).max(ctx.settings.h_min);
+                        continue;
+                    }
+                    Err(f) => return Err(f),
+                }
+            } else {
+                None
+            };
             let Some(err) = err else {
                 singular += 1;
                 ctx.stats.steps_rejected += 1;
@@ -300,6 +402,15 @@ impl Stepper for Rodas4 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn rollback(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.x_prev);
+        self.t = self.t_prev;
+        self.h = self.h_last;
+        self.h_last = 0.0;
+        self.jac_fresh = false;
+        self.dense_ready = false;
     }
 
     fn interpolate(&mut self, t: f64, out: &mut [f64]) {

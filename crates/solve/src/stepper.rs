@@ -11,11 +11,40 @@ pub(crate) struct Ctx<'a, R: ?Sized> {
     pub(crate) rhs: &'a R,
     pub(crate) settings: Settings,
     pub(crate) stats: Stats,
+    non_finite_retries: u32,
 }
+
+/// How many attempted steps of the adaptive methods may hit a non-finite derivative (and be
+/// retried at a quarter of the step) before the solve stops with [`Failure::NonFinite`].
+const MAX_NON_FINITE_RETRIES: u32 = 10;
 
 impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     pub(crate) fn new(rhs: &'a R, settings: Settings) -> Self {
-        Self { rhs, settings, stats: Stats::default() }
+        Self {
+            rhs,
+            settings,
+            stats: Stats::default(),
+            non_finite_retries: 0,
+        }
+    }
+
+    /// Whether a failed step attempt may be retried with a smaller step: only for a non-finite
+    /// derivative at a trial stage (a stage that overshot into a region where the model is
+    /// undefined), at most [`MAX_NON_FINITE_RETRIES`] times per solve. The retries also pin down
+    /// where the derivative first becomes non-finite, so the final error names a time close to it.
+    pub(crate) fn may_retry(&mut self, failure: &Failure) -> bool {
+        let retry = matches!(
+            failure,
+            Failure::NonFinite {
+                quantity: Quantity::Derivative(_),
+                ..
+            }
+        ) && self.non_finite_retries < MAX_NON_FINITE_RETRIES;
+        if retry {
+            self.non_finite_retries += 1;
+            self.stats.steps_rejected += 1;
+        }
+        retry
     }
 
     /// `out = f(t, x)`, counted and checked for NaN/Inf.
@@ -23,11 +52,18 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     pub(crate) fn eval(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), Failure> {
         self.stats.rhs_calls += 1;
         if let Err(e) = self.rhs.eval(t, x, out) {
-            return Err(Failure::Rhs { t, message: e.message().to_owned() });
+            return Err(Failure::Rhs {
+                t,
+                message: e.message().to_owned(),
+            });
         }
         match first_non_finite(out) {
             None => Ok(()),
-            Some((i, value)) => Err(Failure::NonFinite { t, quantity: Quantity::Derivative(i), value }),
+            Some((i, value)) => Err(Failure::NonFinite {
+                t,
+                quantity: Quantity::Derivative(i),
+                value,
+            }),
         }
     }
 
@@ -61,7 +97,11 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     pub(crate) fn check_state(t: f64, x: &[f64]) -> Result<(), Failure> {
         match first_non_finite(x) {
             None => Ok(()),
-            Some((i, value)) => Err(Failure::NonFinite { t, quantity: Quantity::State(i), value }),
+            Some((i, value)) => Err(Failure::NonFinite {
+                t,
+                quantity: Quantity::State(i),
+                value,
+            }),
         }
     }
 
@@ -84,7 +124,11 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
             dnf += (f0[i] / sk).powi(2);
             dny += (x0[i] / sk).powi(2);
         }
-        let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { (dny / dnf).sqrt() * 0.01 };
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
         h = h.min(h_max);
         for i in 0..x0.len() {
             x1[i] = x0[i] + h * f0[i];
@@ -97,7 +141,11 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
         }
         let der2 = der2.sqrt() / h;
         let der12 = der2.max(dnf.sqrt());
-        let h1 = if der12 <= 1e-15 { (h * 1e-3).max(1e-6) } else { (0.01 / der12).powf(1.0 / f64::from(order)) };
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(1.0 / f64::from(order))
+        };
         Ok((100.0 * h).min(h1).min(h_max).max(self.settings.h_min))
     }
 }
@@ -108,7 +156,12 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
 /// [`interpolate`](Stepper::interpolate) is valid on `[t_prev, t]`.
 pub(crate) trait Stepper {
     /// (Re)starts at `(t, x)`: fresh first stage, fresh step size.
-    fn start<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t: f64, x: &[f64]) -> Result<(), Failure>;
+    fn start<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        t: f64,
+        x: &[f64],
+    ) -> Result<(), Failure>;
 
     /// Takes one accepted step, never past `t_end`, retrying rejected attempts internally.
     fn step<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, t_end: f64) -> Result<(), Failure>;
@@ -124,4 +177,8 @@ pub(crate) trait Stepper {
 
     /// Dense output: the state at `t` in `[t_prev, t]` into `out`.
     fn interpolate(&mut self, t: f64, out: &mut [f64]);
+
+    /// Discards the last accepted step: back to `(t_prev, x_prev)`, ready to step again (the
+    /// driver does this to land a step on an event instead of stepping across it).
+    fn rollback(&mut self);
 }

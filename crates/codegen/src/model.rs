@@ -1,0 +1,676 @@
+//! [`CompiledModel`]: a [`StateModel`] compiled into safe, allocation-free functions.
+
+use crate::error::CodegenError;
+use crate::layout::Layout;
+use crate::newton::{self, Block, NewtonBuffers, NewtonConfig, Solve};
+use crate::program::{Args, Backend, CompileConfig, FunctionId, Program, ProgramBuilder, Scratch};
+use algebra::{Definition, StateModel};
+use expr::{ExprId, ExprPool};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::collections::{BTreeSet, HashMap, HashSet};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Options of [`CompiledModel::new`].
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Back end and Cranelift options.
+    pub compile: CompileConfig,
+    /// The outputs [`CompiledModel::outputs`] computes, by name: variables of the model
+    /// (efforts, flows, displacements, momenta) or inputs. `None` gives every output of the
+    /// model, in its order.
+    pub outputs: Option<Vec<String>>,
+    /// The Newton iteration on implicit blocks.
+    pub newton: NewtonConfig,
+}
+
+impl ModelConfig {
+    /// The default options with this back end.
+    pub fn with_backend(backend: Backend) -> Self {
+        ModelConfig {
+            compile: CompileConfig::with_backend(backend),
+            ..ModelConfig::default()
+        }
+    }
+}
+
+/// A compiled state model: the parameter prelude, the right-hand side, the requested outputs
+/// and the Jacobian, with implicit blocks solved by Newton inside.
+///
+/// Parameters are run-time data: [`prelude`](Self::prelude) turns the user's parameters into
+/// the full parameter vector `p_all` (user parameters, then derived ones), which every other
+/// call reads. Changing them never recompiles.
+///
+/// `CompiledModel` is `Send + Sync`; each caller (thread) brings its own [`Workspace`], which
+/// holds the Newton warm start and the interpreter's registers. No call allocates.
+#[derive(Debug)]
+pub struct CompiledModel {
+    id: u64,
+    program: Program,
+    state_names: Vec<String>,
+    initial_state: Vec<f64>,
+    parameter_names: Vec<String>,
+    default_parameters: Vec<f64>,
+    output_names: Vec<String>,
+    unknown_names: Vec<String>,
+    prelude: FunctionId,
+    rhs: FunctionId,
+    outputs: FunctionId,
+    jacobian: FunctionId,
+    direct_pattern: Vec<(u32, u32)>,
+    jacobian_pattern: Vec<(u32, u32)>,
+    blocks: Vec<Block>,
+    sensitivity: Option<Sensitivity>,
+    newton: NewtonConfig,
+}
+
+const _: () = {
+    const fn send_sync<T: Send + Sync>() {}
+    send_sync::<CompiledModel>();
+    send_sync::<Program>();
+};
+
+static NEXT_ID: AtomicU64 = AtomicU64::new(0);
+
+/// The per-caller work buffers of a [`CompiledModel`]: the implicit unknowns (the Newton warm
+/// start), Newton's and the Jacobian's buffers, and the interpreter's registers.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    model: u64,
+    scratch: Scratch,
+    z: Vec<f64>,
+    newton: NewtonBuffers,
+    values: Vec<f64>,
+    sensitivity: SensitivityBuffers,
+}
+
+impl Workspace {
+    /// The implicit-block unknowns of the last solve (the next solve starts from them).
+    pub fn unknowns(&self) -> &[f64] {
+        &self.z
+    }
+
+    /// Newton iterations done with this workspace so far.
+    pub fn newton_iterations(&self) -> u64 {
+        self.newton.iterations
+    }
+}
+
+/// `∂G/∂z`, `∂G/∂x` and `∂f/∂z` for the total Jacobian with implicit blocks.
+#[derive(Debug, Clone)]
+struct Sensitivity {
+    function: FunctionId,
+    dg_dz: Vec<(u32, u32)>,
+    dg_dx: Vec<(u32, u32)>,
+    df_dz: Vec<(u32, u32)>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct SensitivityBuffers {
+    values: Vec<f64>,
+    dg_dz: Vec<f64>,
+    dz_dx: Vec<f64>,
+    df_dz: Vec<f64>,
+    pivots: Vec<usize>,
+    column: Vec<f64>,
+}
+
+/// The names a model's functions read and the order of its slots.
+struct Names<'m> {
+    layout: Layout,
+    parameter_names: Vec<String>,
+    unknown_names: Vec<String>,
+    model: &'m StateModel,
+}
+
+impl CompiledModel {
+    /// Compile `model`.
+    ///
+    /// Fails if an expression reads a name that is not a state, parameter, derived parameter,
+    /// input, implicit unknown or `t`, if a requested output does not exist, or if the JIT
+    /// is unavailable (choose [`Backend::Interpreter`] then).
+    pub fn new(model: &StateModel, config: &ModelConfig) -> Result<CompiledModel, CodegenError> {
+        let names = Names::new(model)?;
+        let mut pool = Cow::Borrowed(&model.pool);
+        let sensitivity_roots = if model.implicit.is_empty() {
+            None
+        } else {
+            Some(sensitivity_roots(
+                pool.to_mut(),
+                model,
+                &names.unknown_names,
+            ))
+        };
+        let (output_names, output_roots) = select_outputs(model, config.outputs.as_deref())?;
+        let mut builder = ProgramBuilder::new(&pool);
+        let prelude = names.prelude(&mut builder)?;
+        let rhs = builder.add("rhs", &indexed(&model.rhs), &names.layout)?;
+        let outputs = builder.add("outputs", &indexed(&output_roots), &names.layout)?;
+        let jacobian = builder.add("jacobian", &indexed(&model.jacobian.values), &names.layout)?;
+        let blocks = names.blocks(&mut builder)?;
+        let sensitivity = match sensitivity_roots {
+            Some((roots, patterns)) => {
+                let function =
+                    builder.add("implicit sensitivity", &indexed(&roots), &names.layout)?;
+                let [dg_dz, dg_dx, df_dz] = patterns;
+                Some(Sensitivity {
+                    function,
+                    dg_dz,
+                    dg_dx,
+                    df_dz,
+                })
+            }
+            None => None,
+        };
+        let program = builder.build(&config.compile)?;
+        let jacobian_pattern = total_pattern(&model.jacobian.pattern, sensitivity.as_ref());
+        Ok(CompiledModel {
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
+            program,
+            state_names: model.states.iter().map(|s| s.name.clone()).collect(),
+            initial_state: model.states.iter().map(|s| s.initial).collect(),
+            parameter_names: names.parameter_names,
+            default_parameters: model.parameters.iter().map(|p| p.value).collect(),
+            output_names,
+            unknown_names: names.unknown_names,
+            prelude,
+            rhs,
+            outputs,
+            jacobian,
+            direct_pattern: model.jacobian.pattern.clone(),
+            jacobian_pattern,
+            blocks,
+            sensitivity,
+            newton: config.newton,
+        })
+    }
+
+    /// A fresh work space for this model, with the unknowns at the blocks' initial guesses.
+    pub fn workspace(&self) -> Workspace {
+        let (n_x, n_z) = (self.n_states(), self.unknown_names.len());
+        let sensitivity = match &self.sensitivity {
+            None => SensitivityBuffers::default(),
+            Some(s) => SensitivityBuffers {
+                values: vec![0.0; s.dg_dz.len() + s.dg_dx.len() + s.df_dz.len()],
+                dg_dz: vec![0.0; n_z * n_z],
+                dz_dx: vec![0.0; n_z * n_x],
+                df_dz: vec![0.0; n_x * n_z],
+                pivots: vec![0; n_z],
+                column: vec![0.0; n_z],
+            },
+        };
+        Workspace {
+            model: self.id,
+            scratch: self.program.scratch(),
+            z: self
+                .blocks
+                .iter()
+                .flat_map(|b| b.initial_guess.iter().copied())
+                .collect(),
+            newton: NewtonBuffers::new(&self.blocks),
+            values: vec![0.0; self.direct_pattern.len()],
+            sensitivity,
+        }
+    }
+
+    /// The back end running the functions.
+    pub fn backend(&self) -> Backend {
+        self.program.backend()
+    }
+
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.state_names.len()
+    }
+
+    /// The state names, in the order of `x`.
+    pub fn state_names(&self) -> &[String] {
+        &self.state_names
+    }
+
+    /// The states' initial values.
+    pub fn initial_state(&self) -> &[f64] {
+        &self.initial_state
+    }
+
+    /// Number of user parameters (the length of `p_user`).
+    pub fn n_user_parameters(&self) -> usize {
+        self.default_parameters.len()
+    }
+
+    /// The names of `p_all`: the user parameters, then the derived ones.
+    pub fn parameter_names(&self) -> &[String] {
+        &self.parameter_names
+    }
+
+    /// The user parameters' default values (SI), in the order of `p_user`.
+    pub fn default_parameters(&self) -> &[f64] {
+        &self.default_parameters
+    }
+
+    /// The index of `name` in `p_all`.
+    pub fn parameter_index(&self, name: &str) -> Option<usize> {
+        self.parameter_names.iter().position(|n| n == name)
+    }
+
+    /// The names of the outputs, in the order of `y`.
+    pub fn output_names(&self) -> &[String] {
+        &self.output_names
+    }
+
+    /// The implicit-block unknowns, in the order of [`Workspace::unknowns`].
+    pub fn unknown_names(&self) -> &[String] {
+        &self.unknown_names
+    }
+
+    /// `(row, column)` of every structurally non-zero entry of [`jacobian`](Self::jacobian),
+    /// row-major (with implicit blocks: including the entries that come through them).
+    pub fn jacobian_pattern(&self) -> &[(u32, u32)] {
+        &self.jacobian_pattern
+    }
+
+    fn check(&self, ws: &Workspace) -> Result<(), CodegenError> {
+        if ws.model != self.id {
+            return Err(CodegenError::ForeignWorkspace);
+        }
+        Ok(())
+    }
+
+    /// The full parameter vector: `p_all[..n_user] = p_user`, then every derived parameter.
+    pub fn prelude(
+        &self,
+        p_user: &[f64],
+        p_all: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        let n_user = self.n_user_parameters();
+        if p_user.len() != n_user || p_all.len() != self.parameter_names.len() {
+            let (argument, expected, found) = if p_user.len() != n_user {
+                ("p_user", n_user, p_user.len())
+            } else {
+                ("p_all", self.parameter_names.len(), p_all.len())
+            };
+            return Err(CodegenError::LengthMismatch {
+                function: "prelude".to_string(),
+                argument: argument.to_string(),
+                expected,
+                found,
+            });
+        }
+        let (user, derived) = p_all.split_at_mut(n_user);
+        user.copy_from_slice(p_user);
+        let args = Args {
+            t: 0.0,
+            x: &[],
+            p: p_user,
+            z: &[],
+        };
+        self.program
+            .eval(self.prelude, args, derived, &mut ws.scratch)
+    }
+
+    /// Solve every implicit block at `(t, x)`, leaving the unknowns in the workspace.
+    pub fn solve_implicit(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        let (program, config) = (&self.program, &self.newton);
+        for (index, block) in self.blocks.iter().enumerate() {
+            let solve = Solve {
+                program,
+                config,
+                index,
+                t,
+                x,
+                p: p_all,
+            };
+            newton::solve_block(&solve, block, &mut ws.z, &mut ws.newton, &mut ws.scratch)?;
+        }
+        Ok(())
+    }
+
+    /// `dxdt = f(t, x, p_all)`, after solving the implicit blocks.
+    #[inline]
+    pub fn rhs(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        dxdt: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program.eval(self.rhs, args, dxdt, &mut ws.scratch)
+    }
+
+    /// The requested outputs at `(t, x)`, in the order of [`output_names`](Self::output_names).
+    pub fn outputs(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        y: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program.eval(self.outputs, args, y, &mut ws.scratch)
+    }
+
+    /// The dense Jacobian `∂f/∂x` (row-major, `n_states²` entries). With implicit blocks it is
+    /// the total derivative `∂f/∂x + ∂f/∂z·dz/dx`, `dz/dx = −(∂g/∂z)⁻¹·∂g/∂x`.
+    pub fn jacobian(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        jac: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        let n = self.n_states();
+        if jac.len() != n * n {
+            return Err(CodegenError::LengthMismatch {
+                function: "jacobian".to_string(),
+                argument: "J".to_string(),
+                expected: n * n,
+                found: jac.len(),
+            });
+        }
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program
+            .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)?;
+        newton::scatter(jac, n, &self.direct_pattern, &ws.values);
+        if let Some(s) = &self.sensitivity {
+            self.add_implicit_part(s, (t, x, p_all), jac, ws)?;
+        }
+        Ok(())
+    }
+
+    /// `J += ∂f/∂z · dz/dx`.
+    fn add_implicit_part(
+        &self,
+        s: &Sensitivity,
+        (t, x, p): (f64, &[f64], &[f64]),
+        jac: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        let (n_x, n_z) = (self.n_states(), self.unknown_names.len());
+        let b = &mut ws.sensitivity;
+        let args = Args { t, x, p, z: &ws.z };
+        self.program
+            .eval(s.function, args, &mut b.values, &mut ws.scratch)?;
+        let (dg_dz, rest) = b.values.split_at(s.dg_dz.len());
+        let (dg_dx, df_dz) = rest.split_at(s.dg_dx.len());
+        newton::scatter(&mut b.dg_dz, n_z, &s.dg_dz, dg_dz);
+        newton::scatter(&mut b.dz_dx, n_x, &s.dg_dx, dg_dx);
+        newton::scatter(&mut b.df_dz, n_z, &s.df_dz, df_dz);
+        if !newton::lu_factor(&mut b.dg_dz, n_z, &mut b.pivots) {
+            return Err(CodegenError::NewtonFailed {
+                block: 0,
+                unknowns: self.unknown_names.join(", "),
+                time: t,
+                residual: 0.0,
+                iterations: 0,
+                reason: "singular loop Jacobian ∂g/∂z at the solution".to_string(),
+            });
+        }
+        // dz/dx = −(∂g/∂z)⁻¹ ∂g/∂x, column by column.
+        for k in 0..n_x {
+            for j in 0..n_z {
+                b.column[j] = -b.dz_dx[j * n_x + k];
+            }
+            newton::lu_solve(&b.dg_dz, n_z, &b.pivots, &mut b.column);
+            for j in 0..n_z {
+                b.dz_dx[j * n_x + k] = b.column[j];
+            }
+        }
+        for i in 0..n_x {
+            for j in 0..n_z {
+                let d = b.df_dz[i * n_z + j];
+                if d != 0.0 {
+                    for k in 0..n_x {
+                        jac[i * n_x + k] += d * b.dz_dx[j * n_x + k];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `(root, i)` for each root.
+fn indexed(roots: &[ExprId]) -> Vec<(ExprId, usize)> {
+    roots
+        .iter()
+        .copied()
+        .enumerate()
+        .map(|(i, r)| (r, i))
+        .collect()
+}
+
+impl<'m> Names<'m> {
+    fn new(model: &'m StateModel) -> Result<Self, CodegenError> {
+        let mut layout = Layout::new();
+        layout.time("t")?;
+        layout.states(model.states.iter().map(|s| s.name.as_str()))?;
+        let parameter_names: Vec<String> = model
+            .parameters
+            .iter()
+            .map(|p| p.name.clone())
+            .chain(model.prelude.iter().map(|d| d.name.clone()))
+            .collect();
+        layout.parameters(&parameter_names)?;
+        let unknown_names: Vec<String> = model
+            .implicit
+            .iter()
+            .flat_map(|b| b.unknowns.iter().cloned())
+            .collect();
+        layout.unknowns(&unknown_names)?;
+        for input in dependency_order(&model.pool, &model.inputs) {
+            layout.bind(&input.name, input.value)?;
+        }
+        Ok(Names {
+            layout,
+            parameter_names,
+            unknown_names,
+            model,
+        })
+    }
+
+    /// The prelude reads the user parameters and computes the derived ones in order.
+    fn prelude(&self, builder: &mut ProgramBuilder<'_>) -> Result<FunctionId, CodegenError> {
+        let mut layout = Layout::new();
+        layout.parameters(self.model.parameters.iter().map(|p| p.name.as_str()))?;
+        for d in &self.model.prelude {
+            layout.bind(&d.name, d.value)?;
+        }
+        let roots: Vec<ExprId> = self.model.prelude.iter().map(|d| d.value).collect();
+        builder.add("prelude", &indexed(&roots), &layout)
+    }
+
+    fn blocks(&self, builder: &mut ProgramBuilder<'_>) -> Result<Vec<Block>, CodegenError> {
+        let mut offset = 0;
+        let mut blocks = Vec::with_capacity(self.model.implicit.len());
+        for (i, block) in self.model.implicit.iter().enumerate() {
+            let residual = builder.add(
+                &format!("implicit block {i} residual"),
+                &indexed(&block.residuals),
+                &self.layout,
+            )?;
+            let jacobian = builder.add(
+                &format!("implicit block {i} jacobian"),
+                &indexed(&block.jacobian.values),
+                &self.layout,
+            )?;
+            let n = block.unknowns.len();
+            let mut initial_guess = block.initial_guess.clone();
+            initial_guess.resize(n, 0.0);
+            blocks.push(Block {
+                residual,
+                jacobian,
+                pattern: block.jacobian.pattern.clone(),
+                offset,
+                initial_guess,
+                unknowns: block.unknowns.join(", "),
+            });
+            offset += n;
+        }
+        Ok(blocks)
+    }
+}
+
+/// Inputs ordered so that each comes after the inputs it reads (they usually read only `t`).
+fn dependency_order<'d>(pool: &ExprPool, inputs: &'d [Definition]) -> Vec<&'d Definition> {
+    let names: HashMap<&str, usize> = inputs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.name.as_str(), i))
+        .collect();
+    let mut done = vec![false; inputs.len()];
+    let mut order = Vec::with_capacity(inputs.len());
+    // Repeatedly take every input whose dependencies are done; what is left at the end is a
+    // cycle, appended as is so that lowering reports it.
+    loop {
+        let before = order.len();
+        for (i, d) in inputs.iter().enumerate() {
+            if done[i] {
+                continue;
+            }
+            let ready = pool
+                .free_vars(d.value)
+                .iter()
+                .all(|v| names.get(v.as_str()).is_none_or(|&j| done[j] && j != i));
+            if ready {
+                done[i] = true;
+                order.push(d);
+            }
+        }
+        if order.len() == before {
+            break;
+        }
+    }
+    order.extend(
+        inputs
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !done[*i])
+            .map(|(_, d)| d),
+    );
+    order
+}
+
+/// The output names and roots `requested` selects (variables of the model or inputs).
+fn select_outputs(
+    model: &StateModel,
+    requested: Option<&[String]>,
+) -> Result<(Vec<String>, Vec<ExprId>), CodegenError> {
+    let Some(requested) = requested else {
+        let names = model.outputs.iter().map(|o| o.name.clone()).collect();
+        return Ok((names, model.outputs.iter().map(|o| o.value).collect()));
+    };
+    let roots = requested
+        .iter()
+        .map(|name| {
+            let output = model.output(name).map(|o| o.value);
+            output
+                .or_else(|| {
+                    model
+                        .inputs
+                        .iter()
+                        .find(|d| &d.name == name)
+                        .map(|d| d.value)
+                })
+                .ok_or_else(|| CodegenError::UnknownOutput { name: name.clone() })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((requested.to_vec(), roots))
+}
+
+type SensitivityRoots = (Vec<ExprId>, [Vec<(u32, u32)>; 3]);
+
+/// The entries of `∂G/∂z` (every block's residuals against every unknown), `∂G/∂x` and
+/// `∂f/∂z`, differentiated in `pool`: roots in that order, and the three patterns.
+fn sensitivity_roots(
+    pool: &mut ExprPool,
+    model: &StateModel,
+    unknowns: &[String],
+) -> SensitivityRoots {
+    let residuals: Vec<ExprId> = model
+        .implicit
+        .iter()
+        .flat_map(|b| b.residuals.iter().copied())
+        .collect();
+    let states: Vec<String> = model.states.iter().map(|s| s.name.clone()).collect();
+    let mut roots = Vec::new();
+    let mut patterns: [Vec<(u32, u32)>; 3] = Default::default();
+    let jobs: [(&[ExprId], &[String]); 3] = [
+        (&residuals, unknowns),
+        (&residuals, &states),
+        (&model.rhs, unknowns),
+    ];
+    for ((rows, columns), pattern) in jobs.into_iter().zip(&mut patterns) {
+        for (i, &row) in rows.iter().enumerate() {
+            let vars: HashSet<String> = pool.free_vars(row).into_iter().collect();
+            for (j, column) in columns.iter().enumerate() {
+                if vars.contains(column) {
+                    let d = pool.diff(row, column);
+                    if pool.const_value(d) != Some(0.0) {
+                        pattern.push((i as u32, j as u32));
+                        roots.push(d);
+                    }
+                }
+            }
+        }
+    }
+    (roots, patterns)
+}
+
+/// `∂f/∂x`'s pattern, plus every `(i, k)` that can be non-zero through the unknowns: rows of
+/// `f` reading an unknown, times the states any residual reads (a superset, row-major).
+fn total_pattern(direct: &[(u32, u32)], sensitivity: Option<&Sensitivity>) -> Vec<(u32, u32)> {
+    let mut pattern: BTreeSet<(u32, u32)> = direct.iter().copied().collect();
+    if let Some(s) = sensitivity {
+        let rows: BTreeSet<u32> = s.df_dz.iter().map(|&(i, _)| i).collect();
+        let columns: BTreeSet<u32> = s.dg_dx.iter().map(|&(_, k)| k).collect();
+        for &i in &rows {
+            pattern.extend(columns.iter().map(|&k| (i, k)));
+        }
+    }
+    pattern.into_iter().collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+#[path = "model_tests.rs"]
+mod tests;

@@ -1,0 +1,400 @@
+//! Tests of [`CompiledModel`]: every case states its expected values once and runs them
+//! through both back ends.
+
+use super::*;
+use crate::fixtures::{self, Spec};
+use expr::func;
+
+const BACKENDS: [Backend; 2] = [Backend::Jit, Backend::Interpreter];
+
+fn compiled(model: &StateModel, backend: Backend) -> CompiledModel {
+    CompiledModel::new(model, &ModelConfig::with_backend(backend)).expect("the fixture compiles")
+}
+
+fn parameters(m: &CompiledModel, ws: &mut Workspace) -> Vec<f64> {
+    let mut p_all = vec![0.0; m.parameter_names().len()];
+    m.prelude(m.default_parameters(), &mut p_all, ws)
+        .expect("prelude lengths match");
+    p_all
+}
+
+/// The valve–cylinder equations by hand, in the same operation order as the model text.
+fn valve_cylinder_by_hand(t: f64, s: &[f64], p: &[f64]) -> [f64; 3] {
+    let [ps, k, v0, b, a, kf, im, ca] = [p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7]];
+    assert_eq!(ca, v0 / b);
+    let xv = func::ramp(t, 0.01, 0.05, 0.0, 0.002);
+    let (pa, v) = (s[0], s[1]);
+    [
+        (k * xv * func::ssqrt(ps - pa) - a * v) / ca,
+        (a * pa - kf * v) / im,
+        v,
+    ]
+}
+
+#[test]
+fn valve_cylinder_rhs_outputs_and_jacobian() {
+    let model = fixtures::valve_cylinder();
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        assert_eq!(m.backend(), backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        assert_eq!(m.parameter_names().last().map(String::as_str), Some("Ca"));
+        assert_eq!(p[7], 2.5e-4 / 1.38e9);
+        for (t, x) in [
+            (0.0, [0.0, 0.0, 0.0]),
+            (0.03, [5e6, 0.2, 0.01]),
+            (0.5, [1.5e7, -0.1, 0.3]),
+        ] {
+            let mut dx = [0.0; 3];
+            m.rhs(t, &x, &p, &mut dx, &mut ws).expect("lengths match");
+            let expected = valve_cylinder_by_hand(t, &x, &p);
+            assert_eq!(
+                dx.map(f64::to_bits),
+                expected.map(f64::to_bits),
+                "{backend:?} at t = {t}"
+            );
+            let mut y = [0.0; 3];
+            m.outputs(t, &x, &p, &mut y, &mut ws)
+                .expect("lengths match");
+            let xv = func::ramp(t, 0.01, 0.05, 0.0, 0.002);
+            assert_eq!(
+                y,
+                [
+                    p[1] * xv * func::ssqrt(p[0] - x[0]),
+                    p[4] * x[0],
+                    p[0] - x[0]
+                ]
+            );
+            check_jacobian(&m, t, &x, &p, &mut ws);
+        }
+        assert_eq!(
+            m.jacobian_pattern(),
+            [(0, 0), (0, 1), (1, 0), (1, 1), (2, 1)]
+        );
+    }
+}
+
+/// The compiled Jacobian against central differences of the compiled RHS.
+fn check_jacobian(m: &CompiledModel, t: f64, x: &[f64], p: &[f64], ws: &mut Workspace) {
+    let n = m.n_states();
+    let mut jac = vec![0.0; n * n];
+    m.jacobian(t, x, p, &mut jac, ws).expect("lengths match");
+    for k in 0..n {
+        let h = 1e-6 * x[k].abs().max(1e-3);
+        let (mut plus, mut minus) = (x.to_vec(), x.to_vec());
+        plus[k] += h;
+        minus[k] -= h;
+        let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
+        m.rhs(t, &plus, p, &mut fp, ws).expect("lengths match");
+        m.rhs(t, &minus, p, &mut fm, ws).expect("lengths match");
+        for i in 0..n {
+            let fd = (fp[i] - fm[i]) / (2.0 * h);
+            let exact = jac[i * n + k];
+            let scale = exact.abs().max(fd.abs()).max(1e-300);
+            assert!(
+                (exact - fd).abs() <= 1e-5 * scale + 1e-9,
+                "J[{i}][{k}] = {exact}, differences give {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn parameters_are_run_time_data() {
+    let model = fixtures::valve_cylinder();
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let x = [1e6, 0.0, 0.0];
+        let mut p_user = m.default_parameters().to_vec();
+        let mut p_all = vec![0.0; 8];
+        let mut dx = [0.0; 3];
+        let mut rates = Vec::new();
+        for ps in [7e6, 14e6, 21e6] {
+            p_user[0] = ps;
+            p_user[3] = ps * 100.0; // B, so the derived Ca changes too
+            m.prelude(&p_user, &mut p_all, &mut ws)
+                .expect("lengths match");
+            assert_eq!(p_all[7], p_user[2] / p_user[3]);
+            m.rhs(0.06, &x, &p_all, &mut dx, &mut ws)
+                .expect("lengths match");
+            assert_eq!(dx, valve_cylinder_by_hand(0.06, &x, &p_all));
+            rates.push(dx[0]);
+        }
+        assert!(rates[0] != rates[1] && rates[1] != rates[2]);
+    }
+}
+
+#[test]
+fn derived_parameters_read_earlier_ones() {
+    let model = fixtures::state_model(&Spec {
+        states: &[("x", "-x/tau + u", 1.0)],
+        parameters: &[("R", 2.0), ("C", 3.0)],
+        prelude: &[("tau", "R*C"), ("rate", "1/tau")],
+        inputs: &[("u", "rate*step(t, 1, 0, 1)")],
+        ..Spec::default()
+    });
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        assert_eq!(p, [2.0, 3.0, 6.0, 1.0 / 6.0]);
+        assert_eq!(m.initial_state(), [1.0]);
+        let mut dx = [0.0];
+        m.rhs(0.5, &[1.0], &p, &mut dx, &mut ws)
+            .expect("lengths match");
+        assert_eq!(dx, [-1.0 / 6.0]);
+        m.rhs(1.0, &[1.0], &p, &mut dx, &mut ws)
+            .expect("lengths match");
+        assert_eq!(dx, [-1.0 / 6.0 + 1.0 / 6.0]);
+    }
+}
+
+/// A pump filling a chamber `P` that drains through two orifices in series, with no volume
+/// between them: the middle pressure `p0` is a nonlinear algebraic loop,
+/// `K1·ssqrt(P − p0) = K2·ssqrt(p0)`, so `p0 = P·K1²/(K1² + K2²)`.
+fn series_orifices() -> StateModel {
+    fixtures::state_model(&Spec {
+        states: &[("P", "(Q - K2*ssqrt(p0))/C", 1e6)],
+        parameters: &[("Q", 1e-4), ("K1", 2e-5), ("K2", 3e-5), ("C", 1e-11)],
+        blocks: &[(&["p0"], &["K1*ssqrt(P - p0) - K2*ssqrt(p0)"], &[0.0])],
+        outputs: &[("q2", "K2*ssqrt(p0)")],
+        ..Spec::default()
+    })
+}
+
+#[test]
+fn newton_solves_a_nonlinear_loop_inside_the_rhs() {
+    let model = series_orifices();
+    let (q, k1, k2, c) = (1e-4, 2e-5, 3e-5, 1e-11);
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        assert_eq!(m.unknown_names(), ["p0"]);
+        let mut dx = [0.0];
+        for big_p in [1e6, 5e6, 2e7] {
+            m.rhs(0.0, &[big_p], &p, &mut dx, &mut ws)
+                .expect("Newton converges");
+            let p0 = big_p * k1 * k1 / (k1 * k1 + k2 * k2);
+            assert!(
+                (ws.unknowns()[0] - p0).abs() <= 1e-9 * p0,
+                "{backend:?}: {} vs {p0}",
+                ws.unknowns()[0]
+            );
+            let expected = (q - k2 * p0.sqrt()) / c;
+            assert!(
+                (dx[0] - expected).abs() <= 1e-9 * expected.abs(),
+                "{} vs {expected}",
+                dx[0]
+            );
+            // The total Jacobian goes through the loop: ∂f/∂P = −K2/(2√p0)·dp0/dP / C.
+            let mut jac = [0.0];
+            m.jacobian(0.0, &[big_p], &p, &mut jac, &mut ws)
+                .expect("lengths match");
+            let exact = -k2 / (2.0 * p0.sqrt()) * (k1 * k1 / (k1 * k1 + k2 * k2)) / c;
+            assert!(
+                (jac[0] - exact).abs() <= 1e-9 * exact.abs(),
+                "{} vs {exact}",
+                jac[0]
+            );
+            let mut y = [0.0];
+            m.outputs(0.0, &[big_p], &p, &mut y, &mut ws)
+                .expect("lengths match");
+            assert!((y[0] - k2 * p0.sqrt()).abs() <= 1e-9 * y[0]);
+        }
+        assert_eq!(m.jacobian_pattern(), [(0, 0)]);
+        // Warm start: the same point again needs at most one more iteration.
+        let before = ws.newton_iterations();
+        m.rhs(0.0, &[2e7], &p, &mut dx, &mut ws)
+            .expect("Newton converges");
+        assert!(ws.newton_iterations() - before <= 1);
+    }
+}
+
+#[test]
+fn newton_solves_a_two_unknown_loop() {
+    // Three orifices in series: q = Keq·√P with 1/Keq² = Σ 1/Ki².
+    let model = fixtures::state_model(&Spec {
+        states: &[("P", "(Q - K3*ssqrt(p2))/C", 1e6)],
+        parameters: &[
+            ("Q", 1e-4),
+            ("K1", 2e-5),
+            ("K2", 3e-5),
+            ("K3", 4e-5),
+            ("C", 1e-11),
+        ],
+        blocks: &[(
+            &["p1", "p2"],
+            &[
+                "K1*ssqrt(P - p1) - K2*ssqrt(p1 - p2)",
+                "K2*ssqrt(p1 - p2) - K3*ssqrt(p2)",
+            ],
+            &[5e5, 1e5],
+        )],
+        ..Spec::default()
+    });
+    let (k1, k2, k3) = (2e-5f64, 3e-5f64, 4e-5f64);
+    let keq = 1.0 / (1.0 / (k1 * k1) + 1.0 / (k2 * k2) + 1.0 / (k3 * k3)).sqrt();
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        let mut dx = [0.0];
+        m.rhs(0.0, &[1e7], &p, &mut dx, &mut ws)
+            .expect("Newton converges");
+        let flow = keq * 1e7f64.sqrt();
+        let p2 = flow * flow / (k3 * k3);
+        let p1 = p2 + flow * flow / (k2 * k2);
+        let z = ws.unknowns();
+        assert!(
+            (z[0] - p1).abs() <= 1e-9 * p1 && (z[1] - p2).abs() <= 1e-9 * p2,
+            "{z:?} vs {p1}, {p2}"
+        );
+        check_jacobian(&m, 0.0, &[1e7], &p, &mut ws);
+    }
+}
+
+#[test]
+fn newton_failure_names_the_block_and_the_time() {
+    let model = fixtures::state_model(&Spec {
+        states: &[("x", "w", 0.0)],
+        parameters: &[("a", 1.0)],
+        blocks: &[(&["w"], &["w*w + a"], &[1.0])],
+        ..Spec::default()
+    });
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        let err = m.rhs(2.5, &[0.0], &p, &mut [0.0], &mut ws).unwrap_err();
+        let CodegenError::NewtonFailed {
+            block,
+            ref unknowns,
+            time,
+            ..
+        } = err
+        else {
+            panic!("expected a Newton failure, got {err}");
+        };
+        assert_eq!((block, unknowns.as_str(), time), (0, "w", 2.5));
+        assert!(
+            err.to_string()
+                .starts_with("Newton failed on implicit block 0 (w) at t = 2.5: residual"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn wrong_lengths_and_workspaces_are_errors() {
+    let model = fixtures::valve_cylinder();
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        let err = m
+            .rhs(0.0, &[0.0; 2], &p, &mut [0.0; 3], &mut ws)
+            .unwrap_err();
+        assert_eq!(err.to_string(), "`x` of `rhs` has length 2, expected 3");
+        let err = m
+            .rhs(0.0, &[0.0; 3], &p[..7], &mut [0.0; 3], &mut ws)
+            .unwrap_err();
+        assert_eq!(err.to_string(), "`p` of `rhs` has length 7, expected 8");
+        let err = m
+            .outputs(0.0, &[0.0; 3], &p, &mut [0.0; 2], &mut ws)
+            .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "`out` of `outputs` has length 2, expected 3"
+        );
+        let err = m
+            .jacobian(0.0, &[0.0; 3], &p, &mut [0.0; 3], &mut ws)
+            .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "`J` of `jacobian` has length 3, expected 9"
+        );
+        let err = m.prelude(&[0.0; 6], &mut [0.0; 8], &mut ws).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "`p_user` of `prelude` has length 6, expected 7"
+        );
+        let other = compiled(&model, backend);
+        let err = other
+            .rhs(0.0, &[0.0; 3], &p, &mut [0.0; 3], &mut ws)
+            .unwrap_err();
+        assert_eq!(err, CodegenError::ForeignWorkspace);
+    }
+}
+
+#[test]
+fn outputs_are_chosen_by_name() {
+    let model = fixtures::valve_cylinder();
+    let config = ModelConfig {
+        outputs: Some(vec!["dPv".to_string(), "Xv".to_string()]),
+        ..ModelConfig::default()
+    };
+    let m = CompiledModel::new(&model, &config).expect("the outputs exist");
+    assert_eq!(m.output_names(), ["dPv", "Xv"]);
+    let mut ws = m.workspace();
+    let p = parameters(&m, &mut ws);
+    let mut y = [0.0; 2];
+    m.outputs(0.035, &[4e6, 0.0, 0.0], &p, &mut y, &mut ws)
+        .expect("lengths match");
+    assert_eq!(y, [10e6, func::ramp(0.035, 0.01, 0.05, 0.0, 0.002)]);
+    let config = ModelConfig {
+        outputs: Some(vec!["Qz".to_string()]),
+        ..ModelConfig::default()
+    };
+    let err = CompiledModel::new(&model, &config).unwrap_err();
+    assert_eq!(err.to_string(), "`Qz` is not an output of the model");
+}
+
+#[test]
+fn an_unknown_name_in_the_model_is_an_error() {
+    let model = fixtures::state_model(&Spec {
+        states: &[("x", "-k*x + typo", 0.0)],
+        parameters: &[("k", 1.0)],
+        ..Spec::default()
+    });
+    let err = CompiledModel::new(&model, &ModelConfig::default()).unwrap_err();
+    assert_eq!(err.to_string(), "unknown variable `typo` in function `rhs`");
+}
+
+#[test]
+fn one_model_many_threads() {
+    let model = series_orifices();
+    let m = compiled(&model, Backend::Jit);
+    let results: Vec<f64> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..4)
+            .map(|i| {
+                let m = &m;
+                scope.spawn(move || {
+                    let mut ws = m.workspace();
+                    let p = parameters(m, &mut ws);
+                    let mut dx = [0.0];
+                    let big_p = 1e6 * (i + 1) as f64;
+                    for _ in 0..100 {
+                        m.rhs(0.0, &[big_p], &p, &mut dx, &mut ws)
+                            .expect("Newton converges");
+                    }
+                    dx[0]
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("no thread panics"))
+            .collect()
+    });
+    let mut ws = m.workspace();
+    let p = parameters(&m, &mut ws);
+    for (i, r) in results.iter().enumerate() {
+        let mut dx = [0.0];
+        m.rhs(0.0, &[1e6 * (i + 1) as f64], &p, &mut dx, &mut ws)
+            .expect("Newton converges");
+        assert!((dx[0] - r).abs() <= 1e-9 * r.abs(), "{} vs {r}", dx[0]);
+    }
+}

@@ -1,0 +1,258 @@
+//! The integration loop shared by all methods: steps, output grid, events, failures.
+
+use crate::config::{Config, Settings, Solver};
+use crate::dopri5::Dopri5;
+use crate::error::{Failure, LastGood, SolveError};
+use crate::events::{EventAction, EventRecord, EventTracker};
+use crate::output::{OutputWriter, StopReason, Trajectory};
+use crate::rhs::Rhs;
+use crate::rk4::Rk4;
+use crate::rosenbrock::Rodas4;
+use crate::stepper::{Ctx, Stepper};
+
+/// Solves `dx/dt = f(t, x)` from `x0` at `grid[0]` to the last grid time and returns the state
+/// at every grid time.
+///
+/// `grid` must be finite and strictly increasing with at least two times; the solver steps on
+/// its own and fills the grid by dense output. All work vectors are allocated here, before the
+/// loop: the integration loop itself allocates nothing except for each located event (its
+/// record) and, in the stiff method, nalgebra's pivot record of each LU factorisation.
+///
+/// # Errors
+///
+/// [`SolveError::InvalidInput`] for a bad grid, `x0` or [`Config`]; otherwise the failure that
+/// stopped the integration, with the time and the last good state.
+pub fn solve<R: Rhs + ?Sized>(
+    rhs: &R,
+    x0: &[f64],
+    grid: &[f64],
+    solver: Solver,
+    config: &Config,
+) -> Result<Trajectory, SolveError> {
+    let n = rhs.n_states();
+    check_inputs(n, x0, grid)?;
+    let (t0, t_end) = (grid[0], grid[grid.len() - 1]);
+    let settings = Settings::new(config, n, t0, t_end)?;
+    let names = rhs.state_names();
+    match solver {
+        Solver::Rk4 { dt } => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(SolveError::InvalidInput(format!(
+                    "RK4 step dt is {dt}; it must be positive"
+                )));
+            }
+            run(rhs, Rk4::new(n, dt, t0), x0, grid, settings, names)
+        }
+        Solver::Dopri5 => run(rhs, Dopri5::new(n), x0, grid, settings, names),
+        Solver::Stiff => run(rhs, Rodas4::new(n), x0, grid, settings, names),
+    }
+}
+
+/// A uniform grid of `points` times from `t0` to `t_end` inclusive (at least two points).
+pub fn uniform_grid(t0: f64, t_end: f64, points: usize) -> Vec<f64> {
+    let points = points.max(2);
+    let last = (points - 1) as f64;
+    (0..points)
+        .map(|k| {
+            if k + 1 == points {
+                t_end
+            } else {
+                t0 + (t_end - t0) * (k as f64 / last)
+            }
+        })
+        .collect()
+}
+
+fn check_inputs(n: usize, x0: &[f64], grid: &[f64]) -> Result<(), SolveError> {
+    let invalid = |m: String| Err(SolveError::InvalidInput(m));
+    if x0.len() != n {
+        return invalid(format!(
+            "x0 has {} values but the model has {n} states",
+            x0.len()
+        ));
+    }
+    if let Some((i, v)) = x0.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return invalid(format!("x0[{i}] is {v}"));
+    }
+    if grid.len() < 2 {
+        return invalid(format!(
+            "the time grid needs at least two times, got {}",
+            grid.len()
+        ));
+    }
+    if let Some(t) = grid.iter().find(|t| !t.is_finite()) {
+        return invalid(format!("the time grid contains {t}"));
+    }
+    if let Some(w) = grid.windows(2).find(|w| w[1] <= w[0]) {
+        return invalid(format!(
+            "the time grid must increase strictly, but {} is followed by {}",
+            w[0], w[1]
+        ));
+    }
+    Ok(())
+}
+
+/// Times a step that crossed an event may be discarded and retaken to land on the crossing.
+const MAX_EVENT_REFINEMENTS: u32 = 8;
+
+/// The loop: step, check events, write grid rows, restart or stop at events.
+///
+/// A step that crosses an event function is not trusted as it stands: its stages beyond the
+/// crossing saw the model's other branch, which spoils the dense output the crossing was located
+/// with. Unless the crossing lies within the event tolerance of the step's end (or start), the
+/// step is rolled back and retaken to end at the estimated crossing; this repeats until the
+/// estimate settles (at most [`MAX_EVENT_REFINEMENTS`] times), so the located time is as accurate
+/// as the pre-event solution.
+fn run<R: Rhs + ?Sized, S: Stepper>(
+    rhs: &R,
+    mut stepper: S,
+    x0: &[f64],
+    grid: &[f64],
+    settings: Settings,
+    names: Vec<String>,
+) -> Result<Trajectory, SolveError> {
+    let t_end = grid[grid.len() - 1];
+    let (h_min, max_steps) = (settings.h_min, settings.max_steps);
+    let mut ctx = Ctx::new(rhs, settings);
+    let mut events = EventTracker::new(rhs, x0.len(), ctx.settings.event_tol);
+    let mut out = OutputWriter::new(grid, x0);
+    let mut records: Vec<EventRecord> = Vec::new();
+    let fail = |f: Failure, stepper: &S| {
+        let last = LastGood {
+            t: stepper.t(),
+            names: names.clone(),
+            values: stepper.x().to_vec(),
+        };
+        f.into_error(last, h_min, max_steps)
+    };
+    let started = stepper
+        .start(&mut ctx, grid[0], x0)
+        .and_then(|()| events.reset(&mut ctx, grid[0], x0));
+    started.map_err(|f| fail(f, &stepper))?;
+    let (mut limit, mut refinements) = (t_end, 0);
+    let mut stop = StopReason::ReachedEnd;
+    while stepper.t() < t_end {
+        stepper
+            .step(&mut ctx, limit)
+            .map_err(|f| fail(f, &stepper))?;
+        let crossing = events
+            .find(&mut ctx, &mut stepper)
+            .map_err(|f| fail(f, &stepper))?;
+        let Some(time) = crossing else {
+            let t = stepper.t();
+            out.emit_through(&mut stepper, t);
+            if t >= limit {
+                limit = t_end;
+            }
+            continue;
+        };
+        let tol = events.tol();
+        let inside = stepper.t() - time > tol && time - stepper.t_prev() > tol;
+        if inside && refinements < MAX_EVENT_REFINEMENTS {
+            refinements += 1;
+            stepper.rollback();
+            ctx.stats.steps_accepted -= 1;
+            ctx.stats.steps_rejected += 1;
+            limit = time;
+            continue;
+        }
+        let stops = events
+            .record(&mut ctx, &mut stepper, time, &mut records)
+            .map_err(|f| fail(f, &stepper))?;
+        out.emit_through(&mut stepper, time);
+        if stops {
+            let index = records
+                .iter()
+                .rev()
+                .find(|r| r.time == time && events.action(r.index) == EventAction::Stop);
+            stop = StopReason::Event {
+                index: index.map_or(0, |r| r.index),
+                time,
+            };
+            break;
+        }
+        let restarted = stepper
+            .start(&mut ctx, time, events.event_state())
+            .and_then(|()| events.reset(&mut ctx, time, stepper.x()));
+        restarted.map_err(|f| fail(f, &stepper))?;
+        (limit, refinements) = (t_end, 0);
+    }
+    let (times, states) = out.finish();
+    Ok(Trajectory {
+        names,
+        times,
+        states,
+        events: records,
+        stop,
+        stats: ctx.stats,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rhs::FnRhs;
+
+    #[test]
+    fn bad_inputs_are_reported() {
+        let rhs = FnRhs::new(1, |_, x: &[f64], dx: &mut [f64]| dx[0] = -x[0]);
+        let cfg = Config::default();
+        let msg =
+            |r: Result<Trajectory, SolveError>| r.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            msg(solve(&rhs, &[1.0, 2.0], &[0.0, 1.0], Solver::Dopri5, &cfg))
+                .contains("x0 has 2 values")
+        );
+        assert!(msg(solve(&rhs, &[1.0], &[0.0], Solver::Dopri5, &cfg)).contains("at least two"));
+        assert!(
+            msg(solve(&rhs, &[1.0], &[0.0, 1.0, 1.0], Solver::Dopri5, &cfg))
+                .contains("increase strictly")
+        );
+        assert!(
+            msg(solve(
+                &rhs,
+                &[1.0],
+                &[0.0, 1.0],
+                Solver::Rk4 { dt: 0.0 },
+                &cfg
+            ))
+            .contains("dt is 0")
+        );
+        assert!(
+            msg(solve(&rhs, &[f64::NAN], &[0.0, 1.0], Solver::Stiff, &cfg))
+                .contains("x0[0] is NaN")
+        );
+    }
+
+    #[test]
+    fn uniform_grid_ends_exactly() {
+        let g = uniform_grid(0.0, 0.3, 4);
+        assert_eq!(g.len(), 4);
+        assert_eq!(g[3], 0.3);
+        assert!((g[1] - 0.1).abs() < 1e-16);
+        assert_eq!(uniform_grid(1.0, 2.0, 0), [1.0, 2.0]);
+    }
+
+    #[test]
+    fn every_method_solves_exponential_decay() {
+        let rhs = FnRhs::new(1, |_, x: &[f64], dx: &mut [f64]| dx[0] = -x[0]);
+        let grid = uniform_grid(0.0, 2.0, 21);
+        let cfg = Config::with_tolerances(1e-9, 1e-12);
+        for solver in [Solver::Rk4 { dt: 1e-3 }, Solver::Dopri5, Solver::Stiff] {
+            let traj = solve(&rhs, &[1.0], &grid, solver, &cfg);
+            let Ok(traj) = traj else {
+                panic!("{solver:?}: {traj:?}")
+            };
+            assert_eq!(traj.times, grid);
+            for (t, row) in traj.times.iter().zip(&traj.states) {
+                let exact = (-t).exp();
+                assert!(
+                    (row[0] - exact).abs() < 1e-8,
+                    "{solver:?} at t = {t}: {} vs {exact}",
+                    row[0]
+                );
+            }
+            assert_eq!(traj.stop, StopReason::ReachedEnd);
+        }
+    }
+}
