@@ -1,1 +1,199 @@
-fn main() {}
+//! The compiled right-hand side of the book's valve–cylinder–load system (Fig. 5.12d,
+//! `examples/valve_cylinder_load.hbm`), in one run: the Cranelift JIT, a hand-written Rust RHS
+//! of the same equations, and the reference interpreter (ns per evaluation); and the compile
+//! time from text to callable functions.
+//!
+//! The reduced model is
+//! `dXm_dot/dt = (A*Pa - Kf*Xm_dot)/Im`, `dPa/dt = (K*Xv*ssqrt(Ps - Pa) - A*Xm_dot)/Ca`
+//! with the spool displacement `Xv = ramp(t, 10 ms, 50 ms, 0, 2 mm)` and the derived parameter
+//! `Ca = V0/B` (computed once by the prelude).
+//! The hand-written RHS is called through a function pointer and reads its parameters from a
+//! slice, as the compiled one does, so it is a fair baseline; both go through `black_box`.
+//!
+//! Run with `cargo bench --bench rhs`. Each RHS sample evaluates [`POINTS`] points (before,
+//! during and after the ramp), so criterion's "elem/s" is evaluations per second.
+
+use codegen::{Backend, CompiledModel, ModelConfig};
+use criterion::{Criterion, Throughput, criterion_group};
+use expr::func;
+use std::hint::black_box;
+use std::time::Duration;
+
+const MODEL: &str = include_str!("../examples/valve_cylinder_load.hbm");
+const POINTS: usize = 16;
+
+/// Model text to a state model: parse, bond graph, causality, equation set, reduction.
+fn state_model(text: &str) -> algebra::StateModel {
+    let graph = model::build_source("valve_cylinder_load.hbm", text).expect("the example parses");
+    let causal = causality::assign(&graph);
+    let set = algebra::derive(&graph, &causal).expect("the example derives");
+    algebra::reduce(&set).expect("the example reduces")
+}
+
+type HandRhs = fn(f64, &[f64], &[f64], &mut [f64]);
+
+/// The same equations by hand; `p` is `A, B, Im, K, Kf, Ps, V0, Ca` (the compiled model's
+/// parameter order, asserted below), `x` is `Xm_dot, Pa`.
+#[inline(never)]
+fn hand_written(t: f64, x: &[f64], p: &[f64], dxdt: &mut [f64]) {
+    let (a, im, k, kf, ps, ca) = (p[0], p[2], p[3], p[4], p[5], p[7]);
+    let (v, pa) = (x[0], x[1]);
+    let xv = func::ramp(t, 0.01, 0.05, 0.0, 0.002);
+    dxdt[0] = (a * pa - kf * v) / im;
+    dxdt[1] = (k * xv * func::ssqrt(ps - pa) - a * v) / ca;
+}
+
+fn points() -> Vec<(f64, [f64; 2])> {
+    (0..POINTS)
+        .map(|i| {
+            let f = i as f64 / POINTS as f64;
+            (0.1 * f, [0.08 * f, 1.4e7 * f])
+        })
+        .collect()
+}
+
+fn compiled(model: &algebra::StateModel, backend: Backend) -> CompiledModel {
+    CompiledModel::new(model, &ModelConfig::with_backend(backend)).expect("the example compiles")
+}
+
+fn rhs(c: &mut Criterion) {
+    let model = state_model(MODEL);
+    assert_eq!(model.state_names(), ["Xm_dot", "Pa"]);
+    let jit = compiled(&model, Backend::Jit);
+    assert_eq!(
+        jit.parameter_names(),
+        ["A", "B", "Im", "K", "Kf", "Ps", "V0", "Ca"]
+    );
+    let interpreter = compiled(&model, Backend::Interpreter);
+    let mut ws = jit.workspace();
+    let mut p = vec![0.0; jit.parameter_names().len()];
+    jit.prelude(jit.default_parameters(), &mut p, &mut ws)
+        .expect("lengths match");
+    let points = points();
+    let hand: HandRhs = hand_written;
+    // The three agree bit for bit before anything is timed.
+    let mut interpreter_ws = interpreter.workspace();
+    for (t, x) in &points {
+        let (mut a, mut b, mut h) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        jit.rhs(*t, x, &p, &mut a, &mut ws).expect("lengths match");
+        interpreter
+            .rhs(*t, x, &p, &mut b, &mut interpreter_ws)
+            .expect("lengths match");
+        hand(*t, x, &p, &mut h);
+        assert_eq!(a.map(f64::to_bits), h.map(f64::to_bits));
+        assert_eq!(b.map(f64::to_bits), h.map(f64::to_bits));
+    }
+    let mut group = c.benchmark_group("valve_cylinder_rhs");
+    group.throughput(Throughput::Elements(POINTS as u64));
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(3));
+    let mut dx = [0.0; 2];
+    group.bench_function("jit", |bench| {
+        bench.iter(|| {
+            for (t, x) in black_box(&points) {
+                jit.rhs(*t, x, &p, &mut dx, &mut ws).expect("lengths match");
+                black_box(&dx);
+            }
+        })
+    });
+    group.bench_function("hand_written", |bench| {
+        let hand = black_box(hand);
+        bench.iter(|| {
+            for (t, x) in black_box(&points) {
+                hand(*t, x, &p, &mut dx);
+                black_box(&dx);
+            }
+        })
+    });
+    group.bench_function("interpreter", |bench| {
+        bench.iter(|| {
+            for (t, x) in black_box(&points) {
+                interpreter
+                    .rhs(*t, x, &p, &mut dx, &mut interpreter_ws)
+                    .expect("lengths match");
+                black_box(&dx);
+            }
+        })
+    });
+    group.finish();
+}
+
+fn compile_time(c: &mut Criterion) {
+    let model = state_model(MODEL);
+    let mut group = c.benchmark_group("valve_cylinder_compile");
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(5));
+    // Everything from the model file's text to callable JIT functions.
+    group.bench_function("model_text_to_jit", |bench| {
+        bench.iter(|| compiled(&state_model(black_box(MODEL)), Backend::Jit))
+    });
+    // The code generator alone: state model to callable JIT functions (prelude, RHS, outputs,
+    // Jacobian in one module).
+    group.bench_function("state_model_to_jit", |bench| {
+        bench.iter(|| compiled(black_box(&model), Backend::Jit))
+    });
+    group.bench_function("state_model_to_interpreter", |bench| {
+        bench.iter(|| compiled(black_box(&model), Backend::Interpreter))
+    });
+    group.finish();
+}
+
+/// Nanoseconds per evaluation of each RHS, measured interleaved (JIT, hand-written, interpreter,
+/// JIT, …) and taking each one's best of many short batches, so that load from other processes
+/// on a shared machine hits all three alike; printed with the ratios.
+fn interleaved_ratios() {
+    let model = state_model(MODEL);
+    let jit = compiled(&model, Backend::Jit);
+    let interpreter = compiled(&model, Backend::Interpreter);
+    let (mut ws, mut interpreter_ws) = (jit.workspace(), interpreter.workspace());
+    let mut p = vec![0.0; jit.parameter_names().len()];
+    jit.prelude(jit.default_parameters(), &mut p, &mut ws)
+        .expect("lengths match");
+    let points = points();
+    let hand: HandRhs = black_box(hand_written);
+    let mut dx = [0.0; 2];
+    let mut batch = |which: usize, ws: &mut codegen::Workspace, iws: &mut codegen::Workspace| {
+        const REPEAT: usize = 2_000;
+        let start = std::time::Instant::now();
+        for _ in 0..REPEAT {
+            for (t, x) in black_box(&points) {
+                match which {
+                    0 => jit.rhs(*t, x, &p, &mut dx, ws).expect("lengths match"),
+                    1 => hand(*t, x, &p, &mut dx),
+                    _ => interpreter
+                        .rhs(*t, x, &p, &mut dx, iws)
+                        .expect("lengths match"),
+                }
+                black_box(&dx);
+            }
+        }
+        start.elapsed().as_secs_f64() * 1e9 / (REPEAT * POINTS) as f64
+    };
+    let mut best = [f64::INFINITY; 3];
+    for _ in 0..300 {
+        for (which, b) in best.iter_mut().enumerate() {
+            *b = b.min(batch(which, &mut ws, &mut interpreter_ws));
+        }
+    }
+    let [jit_ns, hand_ns, interpreter_ns] = best;
+    println!(
+        "interleaved best of 300 batches: jit {jit_ns:.2} ns, hand-written {hand_ns:.2} ns, interpreter {interpreter_ns:.2} ns per evaluation"
+    );
+    println!(
+        "ratios: jit / hand-written = {:.2} (target <= 1.15), interpreter / jit = {:.1} (target >= 20)",
+        jit_ns / hand_ns,
+        interpreter_ns / jit_ns
+    );
+}
+
+criterion_group!(benches, rhs, compile_time);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    // With a filter (`cargo bench --bench rhs -- jit`) or `--list`, only criterion's part runs.
+    let plain = std::env::args().skip(1).all(|a| a == "--bench");
+    if plain {
+        interleaved_ratios();
+    }
+}

@@ -19,7 +19,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group};
-use solve::{Config, Rhs, RhsError, Solver, Trajectory, solve, uniform_grid};
+use solve::{Config, Rhs, RhsError, Solver, Tolerance, Trajectory, solve, uniform_grid};
 
 /// The valve–cylinder–load equations in plain Rust.
 struct ValveCylinder {
@@ -36,7 +36,15 @@ struct ValveCylinder {
 impl ValveCylinder {
     fn book(analytic_jacobian: bool) -> Self {
         let (v0, b) = (2.5e-4, 1.38e9);
-        Self { ps: 14e6, k: 10.5e-6, area: 1.14e-3, kf: 1570.0, im: 141.0, ca: v0 / b, analytic_jacobian }
+        Self {
+            ps: 14e6,
+            k: 10.5e-6,
+            area: 1.14e-3,
+            kf: 1570.0,
+            im: 141.0,
+            ca: v0 / b,
+            analytic_jacobian,
+        }
     }
 }
 
@@ -49,7 +57,11 @@ fn spool(t: f64) -> f64 {
 /// Signed square root, `sign(u)·√|u|` with `ssqrt(0) = 0`.
 #[inline]
 fn ssqrt(u: f64) -> f64 {
-    if u == 0.0 { 0.0 } else { u.signum() * u.abs().sqrt() }
+    if u == 0.0 {
+        0.0
+    } else {
+        u.signum() * u.abs().sqrt()
+    }
 }
 
 impl Rhs for ValveCylinder {
@@ -71,7 +83,11 @@ impl Rhs for ValveCylinder {
             return None;
         }
         let dp = self.ps - x[0];
-        let dq = if dp == 0.0 { 0.0 } else { self.k * spool(t) * 0.5 / dp.abs().sqrt() };
+        let dq = if dp == 0.0 {
+            0.0
+        } else {
+            self.k * spool(t) * 0.5 / dp.abs().sqrt()
+        };
         j.copy_from_slice(&[
             -dq / self.ca,
             -self.area / self.ca,
@@ -125,16 +141,19 @@ fn bench_simulations(c: &mut Criterion) {
     let mut group = c.benchmark_group("valve_cylinder/simulate_1s");
     for (name, solver, analytic) in CASES {
         let model = ValveCylinder::book(analytic);
-        group.bench_function(name, |b| b.iter(|| black_box(simulate(&model, solver, &cfg, &grid))));
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(simulate(&model, solver, &cfg, &grid)))
+        });
     }
     group.finish();
 }
 
 criterion_group!(benches, bench_rhs, bench_simulations);
 
-/// The median over `batches` of the time per call of `f`, each batch `reps` calls.
-fn median_time(batches: usize, reps: u32, mut f: impl FnMut()) -> Duration {
-    let mut times: Vec<Duration> = (0..batches)
+/// The fastest over `batches` of the time per call of `f`, each batch `reps` calls (the least
+/// disturbed by other work on a shared machine).
+fn best_time(batches: usize, reps: u32, mut f: impl FnMut()) -> Duration {
+    (0..batches)
         .map(|_| {
             let start = Instant::now();
             for _ in 0..reps {
@@ -142,43 +161,73 @@ fn median_time(batches: usize, reps: u32, mut f: impl FnMut()) -> Duration {
             }
             start.elapsed() / reps
         })
-        .collect();
-    times.sort();
-    times[batches / 2]
+        .min()
+        .unwrap_or_default()
 }
 
-/// The table after the Criterion output: work, solver overhead per RHS call, accuracy.
+/// The table after the Criterion output: work, solver overhead per RHS call, accuracy; for the
+/// benchmarked settings and for per-state absolute tolerances (1 Pa for the pressure).
 fn summary() {
     let grid = uniform_grid(0.0, 1.0, 1001);
-    let cfg = Config::with_tolerances(1e-6, 1e-9);
     let model = ValveCylinder::book(true);
     let mut dx = [0.0; 3];
     let x = [1e5, 0.05, 0.01];
-    let rhs = median_time(15, 2_000_000, || {
+    let rhs = best_time(15, 2_000_000, || {
         let _ = model.eval(black_box(0.03), black_box(&x), &mut dx);
         black_box(dx[0]);
     });
-    let reference = simulate(&model, Solver::Dopri5, &Config::with_tolerances(1e-12, 1e-15), &grid);
-    println!("\nsolvers summary (1 s, rtol 1e-6, 1001 output times); RHS alone {:.1} ns/call", rhs.as_secs_f64() * 1e9);
-    println!("{:<22} {:>10} {:>7} {:>7} {:>9} {:>14} {:>12}", "method", "time/sim", "steps", "rejects", "RHS calls", "overhead/call", "max rel err");
-    for (name, solver, analytic) in CASES {
-        let model = ValveCylinder::book(analytic);
-        let traj = simulate(&model, solver, &cfg, &grid);
-        let sim = median_time(11, 20, || {
-            black_box(simulate(&model, solver, &cfg, &grid));
-        });
-        let calls = traj.stats.rhs_calls as f64;
-        let overhead = (sim.as_secs_f64() - calls * rhs.as_secs_f64()) / calls;
-        let err = max_relative_error(&traj, &reference);
+    // The RHS on the critical path: each call depends on the previous one, as in an integrator.
+    let mut xs = x;
+    let latency = best_time(15, 2_000_000, || {
+        let _ = model.eval(0.03, &xs, &mut dx);
+        for (x, d) in xs.iter_mut().zip(&dx) {
+            *x += 1e-30 * d;
+        }
+    });
+    black_box(xs);
+    let reference = simulate(
+        &model,
+        Solver::Dopri5,
+        &Config::with_tolerances(1e-12, 1e-15),
+        &grid,
+    );
+    println!(
+        "\nsolvers summary: 1 s, 1001 output times; RHS alone {:.1} ns/call (throughput), {:.1} ns/call \
+         (dependent chain); overhead = (time/sim − calls × RHS throughput time)/calls",
+        rhs.as_secs_f64() * 1e9,
+        latency.as_secs_f64() * 1e9
+    );
+    let per_state = Config {
+        atol: Tolerance::PerState(vec![1.0, 1e-9, 1e-9]),
+        ..Config::with_tolerances(1e-6, 1e-9)
+    };
+    for (label, cfg) in [
+        ("rtol 1e-6, atol 1e-9", Config::with_tolerances(1e-6, 1e-9)),
+        ("rtol 1e-6, atol [1 Pa, 1e-9, 1e-9]", per_state),
+    ] {
+        println!("{label}");
         println!(
-            "{name:<22} {:>8.1} µs {:>7} {:>7} {:>9} {:>11.1} ns {:>12.1e}",
-            sim.as_secs_f64() * 1e6,
-            traj.stats.steps_accepted,
-            traj.stats.steps_rejected,
-            traj.stats.rhs_calls,
-            overhead * 1e9,
-            err
+            "  {:<22} {:>10} {:>6} {:>7} {:>9} {:>13} {:>11}",
+            "method", "time/sim", "steps", "rejects", "RHS calls", "overhead/call", "max rel err"
         );
+        for (name, solver, analytic) in CASES {
+            let model = ValveCylinder::book(analytic);
+            let traj = simulate(&model, solver, &cfg, &grid);
+            let sim = best_time(11, 20, || {
+                black_box(simulate(&model, solver, &cfg, &grid));
+            });
+            let calls = traj.stats.rhs_calls as f64;
+            let overhead = (sim.as_secs_f64() - calls * rhs.as_secs_f64()) / calls;
+            println!(
+                "  {name:<22} {:>7.1} µs {:>6} {:>7} {:>9} {:>10.1} ns {:>11.1e}",
+                sim.as_secs_f64() * 1e6,
+                traj.stats.steps_accepted,
+                traj.stats.steps_rejected,
+                traj.stats.rhs_calls,
+                overhead * 1e9,
+                max_relative_error(&traj, &reference)
+            );
+        }
     }
 }
 
@@ -186,8 +235,12 @@ fn summary() {
 fn max_relative_error(traj: &Trajectory, reference: &Trajectory) -> f64 {
     (0..3)
         .map(|j| {
-            let peak = reference.states.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
-            let err = traj.states.iter().zip(&reference.states).map(|(a, b)| (a[j] - b[j]).abs()).fold(0.0, f64::max);
+            let peak = reference.rows().map(|r| r[j].abs()).fold(0.0, f64::max);
+            let err = traj
+                .rows()
+                .zip(reference.rows())
+                .map(|(a, b)| (a[j] - b[j]).abs())
+                .fold(0.0, f64::max);
             err / peak
         })
         .fold(0.0, f64::max)

@@ -21,6 +21,7 @@
 
 #![deny(missing_docs)]
 
+pub use algebra;
 pub use causality;
 pub use expr;
 pub use graph;
@@ -62,12 +63,79 @@ pub fn check_source(path: &str, text: &str) -> Result<Checked, LoadError> {
     Ok(Checked { graph, causal })
 }
 
-/// Read a model file and [`check_source`] it.
-pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
+/// A model carried through to its equations: the book's set and the reduced state model.
+#[derive(Debug, Clone)]
+pub struct Derived {
+    /// The bond graph and its causality.
+    pub checked: Checked,
+    /// The book's equation set: one equation per distinct power variable.
+    pub equations: algebra::EquationSet,
+    /// The reduced state model `dx/dt = f(t, x, u, p)` with its Jacobian.
+    pub state: algebra::StateModel,
+}
+
+/// Why a model could not be carried through to its equations.
+#[derive(Debug, thiserror::Error)]
+pub enum DeriveError {
+    /// The model could not be loaded.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// The causality has conflicts, so the model has no valid equation set.
+    #[error(
+        "{path}: the causality has conflicts, so there is no equation set; run `hydrobond check` for the report"
+    )]
+    Conflicts {
+        /// The model's path.
+        path: String,
+    },
+    /// Deriving or reducing the equations failed.
+    #[error("{path}: {source}")]
+    Algebra {
+        /// The model's path.
+        path: String,
+        /// What went wrong, naming the element or bond.
+        source: algebra::AlgebraError,
+    },
+}
+
+/// [`check_source`], then derive the book's equation set and reduce it to the state model.
+pub fn derive_source(path: &str, text: &str) -> Result<Derived, DeriveError> {
+    let checked = check_source(path, text)?;
+    if !checked.causal.is_valid() {
+        return Err(DeriveError::Conflicts {
+            path: path.to_string(),
+        });
+    }
+    let algebra_error = |source| DeriveError::Algebra {
+        path: path.to_string(),
+        source,
+    };
+    let equations = algebra::derive(&checked.graph, &checked.causal).map_err(algebra_error)?;
+    let state = algebra::reduce(&equations).map_err(algebra_error)?;
+    Ok(Derived {
+        checked,
+        equations,
+        state,
+    })
+}
+
+/// Read a model file and [`derive_source`] it.
+pub fn derive_file(path: &Path) -> Result<Derived, DeriveError> {
+    let (display, text) = read(path)?;
+    derive_source(&display, &text)
+}
+
+fn read(path: &Path) -> Result<(String, String), LoadError> {
     let display = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
         path: display.clone(),
         source,
     })?;
+    Ok((display, text))
+}
+
+/// Read a model file and [`check_source`] it.
+pub fn check_file(path: &Path) -> Result<Checked, LoadError> {
+    let (display, text) = read(path)?;
     check_source(&display, &text)
 }

@@ -29,6 +29,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Derive the equations: the book's set (one per power variable), or the reduced state model.
+    Equations {
+        /// The model file (.hbm text, or its JSON equivalent).
+        model: PathBuf,
+        /// Which form to print.
+        #[arg(long, value_enum, default_value_t = Form::Book)]
+        form: Form,
+        /// Print the reduced state model as JSON (schema in docs/state-model-json.md).
+        #[arg(long)]
+        json: bool,
+    },
     /// Draw the bond graph as Graphviz DOT and as SVG, with half-arrows and causal strokes.
     Draw {
         /// The model file (.hbm text, or its JSON equivalent).
@@ -40,6 +51,17 @@ enum Command {
         #[arg(long)]
         no_causality: bool,
     },
+}
+
+/// The forms `hydrobond equations` prints.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Form {
+    /// The book's equation set, one equation per power variable (like its Table 8.1).
+    Book,
+    /// The reduced state equations dx/dt = f(t, x, u, p).
+    State,
+    /// Both, in LaTeX.
+    Latex,
 }
 
 /// How a command ended, mapped to the documented exit codes.
@@ -54,6 +76,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { model, json } => check(&model, json),
+        Command::Equations { model, form, json } => equations(&model, form, json),
         Command::Draw {
             model,
             out_dir,
@@ -118,6 +141,30 @@ fn check(path: &Path, json: bool) -> Result<(), Failure> {
             path.display()
         )))
     }
+}
+
+fn equations(path: &Path, form: Form, json: bool) -> Result<(), Failure> {
+    let derived = hydrobond::derive_file(path).map_err(|error| match &error {
+        hydrobond::DeriveError::Load(hydrobond::LoadError::Io { .. }) => {
+            Failure::Io(error.to_string())
+        }
+        _ => Failure::Model(error.to_string()),
+    })?;
+    if json {
+        let text = serde_json::to_string_pretty(&derived.state.document())
+            .map_err(|e| Failure::Io(format!("cannot serialise the state model: {e}")))?;
+        return print(&format!("{text}\n"));
+    }
+    let text = match form {
+        Form::Book => derived.equations.to_string(),
+        Form::State => derived.state.to_string(),
+        Form::Latex => format!(
+            "{}\n{}",
+            derived.equations.to_latex(),
+            derived.state.to_latex()
+        ),
+    };
+    print(&text)
 }
 
 fn draw(path: &Path, out_dir: &Path, no_causality: bool) -> Result<(), Failure> {

@@ -187,15 +187,16 @@ impl<'g> Writer<'g> {
         &self.variables[id.index()].name
     }
 
-    /// The label an element's equations print under.
+    /// The label an element's equations print under, as the book labels them (`Im`,
+    /// `source SP`, `0-junction J0`). Descriptions are free text (the model file's comments)
+    /// and are not labels.
     pub(crate) fn label(&self, element: ElementId) -> String {
         let e = self.graph.element(element);
-        match (&e.description, e.kind) {
-            (Some(d), _) => format!("{d} {}", e.name),
-            (None, ElementKind::ZeroJunction) => format!("0-junction {}", e.name),
-            (None, ElementKind::OneJunction) => format!("1-junction {}", e.name),
-            (None, kind) if kind.is_source() => format!("source {}", e.name),
-            (None, _) => e.name.clone(),
+        match e.kind {
+            ElementKind::ZeroJunction => format!("0-junction {}", e.name),
+            ElementKind::OneJunction => format!("1-junction {}", e.name),
+            kind if kind.is_source() => format!("source {}", e.name),
+            _ => e.name.clone(),
         }
     }
 
@@ -466,6 +467,7 @@ impl<'g> Writer<'g> {
                     name: p.name.clone(),
                     value: p.value,
                     unit: p.unit.clone(),
+                    dimension: p.dimension,
                 })
                 .collect(),
             inputs: graph

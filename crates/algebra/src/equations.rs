@@ -57,7 +57,7 @@ pub struct Equation {
     /// The element's name (for an auxiliary integral: the element that sets the integrated
     /// variable).
     pub element: String,
-    /// The label it is printed under (`Im`, `left 1-junction J1L`, `auxiliary`).
+    /// The label it is printed under (`Im`, `1-junction J1L`, `auxiliary`).
     pub label: String,
     /// How `rhs` gives the object.
     pub form: Form,
@@ -74,6 +74,9 @@ pub struct ParameterValue {
     pub value: f64,
     /// The unit the user wrote it in, for reports.
     pub unit: String,
+    /// The SI dimension of `value`.
+    #[serde(default)]
+    pub dimension: expr::units::Dimension,
 }
 
 /// A named expression: an input as a function of `t`, or a derived parameter.

@@ -162,12 +162,15 @@ pub enum AlgebraError {
         /// The loop unknowns.
         unknowns: String,
     },
-    /// An expression operation of the `expr` crate failed (an input without a derivative…).
-    #[error("{context}: {message}")]
-    Expression {
-        /// What was being done.
-        context: String,
-        /// The expr crate's message.
-        message: String,
+    /// A variable in derivative causality depends on another storage element in derivative
+    /// causality, which would need second derivatives of the states.
+    #[error(
+        "{element} is in derivative causality but `{variable}` depends on another storage element in derivative causality (second derivatives are not supported); lump the rigidly tied elements"
+    )]
+    SecondDerivative {
+        /// The storage element.
+        element: String,
+        /// The variable to be differentiated.
+        variable: String,
     },
 }

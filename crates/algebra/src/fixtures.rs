@@ -47,13 +47,6 @@ impl Fixture {
         self
     }
 
-    /// Describe an element (its print label becomes `<description> <name>`).
-    pub(crate) fn describe(&mut self, name: &str, description: &str) -> &mut Self {
-        let id = self.graph.element_by_name(name).unwrap();
-        self.graph.element_mut(id).unwrap().description = Some(description.to_string());
-        self
-    }
-
     /// A bond `from → to` carrying `effort`/`flow`, with its causal stroke at `stroke_at`.
     pub(crate) fn bond(
         &mut self,
@@ -251,8 +244,7 @@ pub(crate) fn valve_cylinder_load() -> Fixture {
         .el("J1L", OneJunction)
         .el("J0", ZeroJunction)
         .el("J1R", OneJunction);
-    f.describe("J1L", "left 1-junction")
-        .describe("J1R", "right 1-junction");
+
     f.bond("b1", "SP", "J1L", "SP", "Qs", "J1L")
         .bond("b2", "J1L", "Rv", "dPv", "Qs", "Rv")
         .bond("b3", "J1L", "J0", "Pa", "Qs", "J1L")

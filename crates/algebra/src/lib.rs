@@ -106,10 +106,12 @@
 
 mod derivative;
 mod derive;
+mod document;
 mod elements;
 mod equations;
 mod error;
 mod jacobian;
+mod latex;
 mod loops;
 mod print;
 mod reduce;
@@ -120,6 +122,10 @@ mod symbolic;
 mod variables;
 
 pub use derive::{DeriveConfig, PositionRequest, derive, derive_with};
+pub use document::{
+    ImplicitBlockEntry, JacobianEntry, NamedExpression, OutputEntry, ParameterEntry, StateEntry,
+    StateModelDocument,
+};
 pub use equations::{
     CountCheck, Definition, Equation, EquationKind, EquationSet, Form, ParameterValue,
 };

@@ -204,16 +204,16 @@ mod tests {
     fn valve_cylinder_load() {
         let set = fixtures::valve_cylinder_load().derive();
         insta::assert_snapshot!(set.to_string(), @r"
-        source SP:            SP = constant
-        Im:                   Xm_dot = 1/Im ∫ Fm dt + Xm_dot(0)
-        Ca:                   Pa = 1/Ca ∫ Qc dt + Pa(0)
-        Rf:                   Ff = Kf*Xm_dot
-        Rv:                   Qs = K*xv*ssqrt(dPv)
-        TF:                   Fa = Pa*A
-                              Qa = Xm_dot*A
-        left 1-junction J1L:  dPv = SP - Pa
-        0-junction J0:        Qc = Qs - Qa
-        right 1-junction J1R: Fm = Fa - Ff
+        source SP:      SP = constant
+        Im:             Xm_dot = 1/Im ∫ Fm dt + Xm_dot(0)
+        Ca:             Pa = 1/Ca ∫ Qc dt + Pa(0)
+        Rf:             Ff = Kf*Xm_dot
+        Rv:             Qs = K*xv*ssqrt(dPv)
+        TF:             Fa = Pa*A
+                        Qa = Xm_dot*A
+        1-junction J1L: dPv = SP - Pa
+        0-junction J0:  Qc = Qs - Qa
+        1-junction J1R: Fm = Fa - Ff
 
         derived parameters:
           Ca = V0/B
@@ -234,7 +234,7 @@ mod tests {
         let set = fixtures::valve_cylinder_load().derive_with(&config);
         let text = set.to_string();
         assert!(
-            text.contains("auxiliary:            Xm = ∫ Xm_dot dt + Xm(0)\n"),
+            text.contains("auxiliary:      Xm = ∫ Xm_dot dt + Xm(0)\n"),
             "{text}"
         );
         assert!(

@@ -210,6 +210,12 @@ impl<'s> Reducer<'s> {
                 unknowns: u.clone(),
             });
         }
+        if self.derivative_names.iter().any(|d| vars.contains(d)) {
+            return Err(AlgebraError::SecondDerivative {
+                element,
+                variable: self.object_name(i).to_string(),
+            });
+        }
         let mut terms = Vec::new();
         for (name, der) in self.state_names.iter().zip(&self.derivative_names) {
             if vars.contains(name) {
@@ -275,6 +281,17 @@ impl<'s> Reducer<'s> {
             unknowns.push(name);
         }
         let names = self.loop_names(component);
+        let derivatives: HashSet<String> = self.derivative_names.iter().cloned().collect();
+        if residuals
+            .iter()
+            .any(|g| symbolic::mentions_any(&self.pool, *g, &derivatives))
+        {
+            return Err(AlgebraError::DerivativeThroughImplicitLoop {
+                element: self.set.equations[equation(component[0])].element.clone(),
+                variable: "a state derivative".to_string(),
+                unknowns: names.join(", "),
+            });
+        }
         let mut elements: Vec<String> = component
             .iter()
             .map(|&n| self.set.equations[equation(n)].element.clone())
@@ -392,6 +409,12 @@ impl<'s> Reducer<'s> {
         let simplified = symbolic::simplify_all(&mut self.pool, &roots);
         let (rhs, values) = simplified.split_at(n);
         let jacobian = sparse_jacobian(&mut self.pool, rhs, &self.state_names);
+        let unknowns: Vec<String> = self
+            .implicit
+            .iter()
+            .flat_map(|b| b.unknowns.iter().cloned())
+            .collect();
+        let unknown_jacobian = sparse_jacobian(&mut self.pool, rhs, &unknowns);
         let outputs = self
             .set
             .variables
@@ -413,6 +436,7 @@ impl<'s> Reducer<'s> {
             outputs,
             rhs: rhs.to_vec(),
             jacobian,
+            unknown_jacobian,
             implicit: self.implicit,
             execution_order: self.execution_order,
             algebraic_loops: self.algebraic_loops,

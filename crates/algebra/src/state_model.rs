@@ -152,8 +152,13 @@ pub struct StateModel {
     pub outputs: Vec<Output>,
     /// `dx/dt`, one per state.
     pub rhs: Vec<ExprId>,
-    /// `∂f/∂x` (rows: `rhs`, columns: states), structurally non-zero entries only.
+    /// `∂f/∂x` (rows: `rhs`, columns: states), structurally non-zero entries only, with the
+    /// implicit unknowns held fixed.
     pub jacobian: SparseMatrix,
+    /// `∂f/∂z` (rows: `rhs`, columns: the unknowns of every implicit block in order); empty
+    /// without implicit blocks. With each block's `∂g/∂z` and `∂g/∂x` it gives the total
+    /// Jacobian `∂f/∂x + ∂f/∂z · dz/dx`.
+    pub unknown_jacobian: SparseMatrix,
     /// Nonlinear algebraic loops, to be solved in this order before `rhs`.
     pub implicit: Vec<ImplicitBlock>,
     /// The algebraic (non-state) variables in execution order, one group per equation or loop.

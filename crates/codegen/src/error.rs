@@ -98,6 +98,13 @@ pub enum CodegenError {
         "the workspace belongs to another compiled model; make one with `CompiledModel::workspace`"
     )]
     ForeignWorkspace,
+    /// The state model is inconsistent (sizes that do not match, a Jacobian entry outside
+    /// its matrix): it was not made by `algebra::reduce`, or was edited or deserialised badly.
+    #[error("invalid state model: {detail}")]
+    InvalidModel {
+        /// What does not fit.
+        detail: String,
+    },
     /// A requested output is not a variable of the model.
     #[error("`{name}` is not an output of the model")]
     UnknownOutput {

@@ -77,6 +77,12 @@ pub(crate) fn state_model(spec: &Spec<'_>) -> StateModel {
         })
         .collect();
     let jac = jacobian(&mut pool, &rhs, &state_names);
+    let unknowns: Vec<&str> = spec
+        .blocks
+        .iter()
+        .flat_map(|b| b.0.iter().copied())
+        .collect();
+    let unknown_jacobian = jacobian(&mut pool, &rhs, &unknowns);
     let implicit = spec
         .blocks
         .iter()
@@ -112,12 +118,14 @@ pub(crate) fn state_model(spec: &Spec<'_>) -> StateModel {
                 name: name.to_string(),
                 value: *value,
                 unit: String::new(),
+                dimension: expr::units::Dimension::DIMENSIONLESS,
             })
             .collect(),
         prelude,
         outputs,
         rhs,
         jacobian: jac,
+        unknown_jacobian,
         implicit,
         execution_order: Vec::new(),
         algebraic_loops: Vec::new(),

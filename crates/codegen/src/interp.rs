@@ -6,7 +6,7 @@
 //! `expr::Evaluator` agree bit for bit.
 
 use crate::lower::{Op, Reg, Tape};
-use expr::{Func, func};
+use expr::{Func, Table, func};
 
 /// `min(a, b)`: NaN if either is NaN, else `b` if `b < a`, else `a`.
 ///
@@ -79,15 +79,16 @@ pub(crate) struct Inputs<'a> {
 /// `tape.ops.len()` values.
 pub(crate) fn run(tape: &Tape, inputs: Inputs<'_>, regs: &mut [f64], out: &mut [f64]) {
     for (i, op) in tape.ops.iter().enumerate() {
-        regs[i] = eval_op(tape, *op, inputs, regs);
+        regs[i] = eval_op(&tape.tables, *op, inputs, regs);
     }
     for &(reg, index) in &tape.outputs {
         out[index as usize] = regs[reg as usize];
     }
 }
 
+/// The value of `op`, its operands read from `r`.
 #[inline]
-fn eval_op(tape: &Tape, op: Op, inputs: Inputs<'_>, r: &[f64]) -> f64 {
+pub(crate) fn eval_op(tables: &[Table], op: Op, inputs: Inputs<'_>, r: &[f64]) -> f64 {
     let g = |reg: Reg| r[reg as usize];
     match op {
         Op::Const(c) => c,
@@ -110,8 +111,8 @@ fn eval_op(tape: &Tape, op: Op, inputs: Inputs<'_>, r: &[f64]) -> f64 {
         Op::Step([t, t0, from, to]) => func::step(g(t), g(t0), g(from), g(to)),
         Op::Ramp([t, t0, d, from, to]) => func::ramp(g(t), g(t0), g(d), g(from), g(to)),
         Op::Sine([t, a, f, ph, off]) => func::sine(g(t), g(a), g(f), g(ph), g(off)),
-        Op::Table(k, a) => tape.tables[k as usize].lookup(g(a)),
-        Op::Slope(k, a) => tape.tables[k as usize].slope(g(a)),
+        Op::Table(k, a) => tables[k as usize].lookup(g(a)),
+        Op::Slope(k, a) => tables[k as usize].slope(g(a)),
     }
 }
 

@@ -11,7 +11,8 @@ use crate::lower::{Op, Reg, Tape};
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::immediates::Ieee64;
 use cranelift_codegen::ir::{
-    AbiParam, FuncRef, Function, InstBuilder, MemFlagsData, Signature, UserFuncName, Value, types,
+    AbiParam, BlockArg, FuncRef, Function, InstBuilder, MemFlagsData, Signature, UserFuncName,
+    Value, types,
 };
 use cranelift_codegen::isa::TargetFrontendConfig;
 use cranelift_codegen::settings::{self, Configurable};
@@ -55,12 +56,13 @@ impl OptLevel {
 pub(crate) struct JitProgram {
     /// One entry point per tape, in order.
     pub(crate) functions: Vec<RawFn>,
+    /// The module owning the code pages (declared before the tables, so the code is freed
+    /// before the data it reads). Never locked: the mutex only makes the owner `Sync`
+    /// (`JITModule` holds a `RefCell`), since nothing touches the module after compilation.
+    _module: Mutex<OwnedModule>,
     /// The tables the code reads through baked-in pointers (a boxed slice: never moves or
     /// grows).
     _tables: Box<[Table]>,
-    /// The module owning the code pages. Never locked: the mutex only makes the owner `Sync`
-    /// (`JITModule` holds a `RefCell`), since nothing touches the module after compilation.
-    _module: Mutex<OwnedModule>,
 }
 
 impl std::fmt::Debug for JitProgram {
@@ -161,8 +163,8 @@ pub(crate) fn compile(
         .collect();
     Ok(JitProgram {
         functions,
-        _tables: tables,
         _module: Mutex::new(owned),
+        _tables: tables,
     })
 }
 
@@ -558,11 +560,12 @@ impl Emitter<'_, '_, '_> {
             Func::Abs => self.b.ins().fabs(a),
             Func::Sign => self.sign(a),
             Func::Ssqrt => {
-                // sign(x)·sqrt(|x|), as expr::func::ssqrt.
-                let s = self.sign(a);
+                // expr::func::ssqrt is sign(x)·sqrt(|x|). For x ≠ 0 that is ±sqrt(|x|) exactly,
+                // for ±0 it is ±0, for NaN it is NaN: the same as copysign(sqrt(|x|), x),
+                // which needs no compare.
                 let magnitude = self.b.ins().fabs(a);
                 let root = self.b.ins().sqrt(magnitude);
-                self.b.ins().fmul(s, root)
+                self.b.ins().fcopysign(root, a)
             }
             Func::Exp => self.call(Import::Exp, &[a])?,
             Func::Ln => self.call(Import::Ln, &[a])?,
@@ -583,7 +586,6 @@ impl Emitter<'_, '_, '_> {
             other => return Err(self.unsupported(other)),
         };
         // NaN if either is NaN, else b if b < a (b > a for max), else a: see interp::min.
-        if pick == FloatCC::LessThan { return Ok(self.b.ins().fmin(a, b)); }
         let nan = self.constant(f64::NAN);
         let unordered = self.b.ins().fcmp(FloatCC::Unordered, a, b);
         let take_b = self.b.ins().fcmp(pick, b, a);
@@ -591,19 +593,38 @@ impl Emitter<'_, '_, '_> {
         Ok(self.b.ins().select(unordered, nan, m))
     }
 
-    /// `ramp(t, t0, duration, from, to)` with both branches computed, in the operation order
-    /// of [`expr::func::ramp`].
+    /// `ramp(t, t0, duration, from, to)` with the operations of [`expr::func::ramp`], as
+    /// branches: before and after the ramp nothing is divided (the branch predicts well, since
+    /// simulation time moves one way).
     fn ramp(&mut self, [t, t0, duration, from, to]: [Value; 5]) -> Value {
+        let (check_end, on_ramp, done) = (
+            self.b.create_block(),
+            self.b.create_block(),
+            self.b.create_block(),
+        );
+        let result = self.b.append_block_param(done, types::F64);
+        let before = self.b.ins().fcmp(FloatCC::LessThan, t, t0);
+        self.b
+            .ins()
+            .brif(before, done, &[BlockArg::Value(from)], check_end, &[]);
+        self.b.switch_to_block(check_end);
+        self.b.seal_block(check_end);
         let end = self.b.ins().fadd(t0, duration);
+        let after = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, t, end);
+        self.b
+            .ins()
+            .brif(after, done, &[BlockArg::Value(to)], on_ramp, &[]);
+        self.b.switch_to_block(on_ramp);
+        self.b.seal_block(on_ramp);
         let rise = self.b.ins().fsub(to, from);
         let elapsed = self.b.ins().fsub(t, t0);
         let scaled = self.b.ins().fmul(rise, elapsed);
         let fraction = self.b.ins().fdiv(scaled, duration);
         let linear = self.b.ins().fadd(from, fraction);
-        let after = self.b.ins().fcmp(FloatCC::GreaterThanOrEqual, t, end);
-        let r = self.b.ins().select(after, to, linear);
-        let before = self.b.ins().fcmp(FloatCC::LessThan, t, t0);
-        self.b.ins().select(before, from, r)
+        self.b.ins().jump(done, &[BlockArg::Value(linear)]);
+        self.b.switch_to_block(done);
+        self.b.seal_block(done);
+        result
     }
 
     /// `offset + amplitude·sin(2π·f·t + phase)`, in the order of [`expr::func::sine`].

@@ -7,6 +7,7 @@
 //! so the two agree on the order and the grouping of every floating-point operation.
 
 use crate::error::CodegenError;
+use crate::interp::{self, Inputs};
 use crate::layout::{Layout, Slot};
 use expr::{BinaryOp, CmpOp, ExprId, ExprPool, Func, Node, Table, TableId};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -79,6 +80,9 @@ struct Lowering<'a> {
     layout: &'a Layout,
     name: &'a str,
     ops: Vec<Op>,
+    /// Per register: its value if it is a constant (NaN otherwise, see `is_constant`).
+    constant_values: Vec<f64>,
+    is_constant: Vec<bool>,
     reg_of: HashMap<ExprId, Reg>,
     /// The register of each computed binding.
     bound: HashMap<&'a str, Reg>,
@@ -109,6 +113,8 @@ pub(crate) fn lower(
         layout,
         name,
         ops: Vec::new(),
+        constant_values: Vec::new(),
+        is_constant: Vec::new(),
         reg_of: HashMap::new(),
         bound: HashMap::new(),
         tables: Vec::new(),
@@ -157,6 +163,18 @@ fn to_u32(value: usize, function: &str) -> Result<u32, CodegenError> {
     })
 }
 
+/// The registers an operation reads: the first `n` of the array.
+fn operands(op: &Op) -> ([Reg; 5], usize) {
+    match *op {
+        Op::Const(_) | Op::Time | Op::State(_) | Op::Parameter(_) | Op::Unknown(_) => ([0; 5], 0),
+        Op::Neg(a) | Op::Unary(_, a) | Op::Table(_, a) | Op::Slope(_, a) => ([a, 0, 0, 0, 0], 1),
+        Op::Binary(_, a, b) | Op::Compare(_, a, b) | Op::Pair(_, a, b) => ([a, b, 0, 0, 0], 2),
+        Op::Select(c, a, b) => ([c, a, b, 0, 0], 3),
+        Op::Step([a, b, c, d]) => ([a, b, c, d, 0], 4),
+        Op::Ramp(args) | Op::Sine(args) => (args, 5),
+    }
+}
+
 /// The bindings the roots need (directly or through other bindings), in layout order.
 fn needed_bindings<'a>(
     pool: &ExprPool,
@@ -196,8 +214,50 @@ impl<'a> Lowering<'a> {
         Ok(self.reg_of[&root])
     }
 
+    /// Append `op`, folded to a constant when all its operands are constants.
+    ///
+    /// Folding evaluates the operation with the interpreter's own code, the same IEEE
+    /// operation or `f64` method the JIT would run, so it changes no result (a NaN's payload
+    /// aside). A select with a constant condition becomes the chosen operand.
     fn push(&mut self, op: Op) -> Reg {
-        self.ops.push(op);
+        let (operands, n_operands) = operands(&op);
+        if let Op::Select(c, a, b) = op
+            && self.is_constant[c as usize]
+        {
+            return if self.constant_values[c as usize] != 0.0 {
+                a
+            } else {
+                b
+            };
+        }
+        let folded = match op {
+            Op::Const(_) | Op::Time | Op::State(_) | Op::Parameter(_) | Op::Unknown(_) => op,
+            _ if operands[..n_operands]
+                .iter()
+                .all(|&r| self.is_constant[r as usize]) =>
+            {
+                let none = Inputs {
+                    t: f64::NAN,
+                    x: &[],
+                    p: &[],
+                    z: &[],
+                };
+                Op::Const(interp::eval_op(
+                    &self.tables,
+                    op,
+                    none,
+                    &self.constant_values,
+                ))
+            }
+            _ => op,
+        };
+        let constant = match folded {
+            Op::Const(c) => Some(c),
+            _ => None,
+        };
+        self.ops.push(folded);
+        self.is_constant.push(constant.is_some());
+        self.constant_values.push(constant.unwrap_or(f64::NAN));
         (self.ops.len() - 1) as Reg
     }
 

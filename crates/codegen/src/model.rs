@@ -8,7 +8,7 @@ use algebra::{Definition, StateModel};
 use expr::{ExprId, ExprPool};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeSet, HashMap};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Options of [`CompiledModel::new`].
@@ -43,6 +43,46 @@ impl ModelConfig {
 ///
 /// `CompiledModel` is `Send + Sync`; each caller (thread) brings its own [`Workspace`], which
 /// holds the Newton warm start and the interpreter's registers. No call allocates.
+///
+/// ```
+/// use codegen::{CompiledModel, ModelConfig};
+/// # use algebra::{Definition, ParameterValue, SparseMatrix, State, StateKind, StateModel};
+/// // A first-order lag dx/dt = (u - x)/tau, u = step(t, 1, 0, 5), tau = R*C derived.
+/// # let mut pool = expr::ExprPool::new();
+/// # let rhs = pool.parse("(u - x)/tau").unwrap();
+/// # let d_rhs = pool.parse("-1/tau").unwrap();
+/// # let (u, tau, zero) = (pool.parse("step(t, 1, 0, 5)").unwrap(), pool.parse("R*C").unwrap(), pool.num(0.0));
+/// # let matrix = |rows, cols, pattern: Vec<(u32, u32)>, values| SparseMatrix { rows, cols, pattern, values, zero };
+/// # let parameter = |name: &str, value| ParameterValue {
+/// #     name: name.into(), value, unit: String::new(), dimension: expr::units::Dimension::DIMENSIONLESS,
+/// # };
+/// # let model = StateModel {
+/// #     states: vec![State { name: "x".into(), kind: StateKind::CapacitorEffort, element: "C".into(), initial: 0.0 }],
+/// #     inputs: vec![Definition { name: "u".into(), value: u }],
+/// #     parameters: vec![parameter("R", 2.0), parameter("C", 0.5)],
+/// #     prelude: vec![Definition { name: "tau".into(), value: tau }],
+/// #     outputs: Vec::new(),
+/// #     rhs: vec![rhs],
+/// #     jacobian: matrix(1, 1, vec![(0, 0)], vec![d_rhs]),
+/// #     unknown_jacobian: matrix(1, 0, Vec::new(), Vec::new()),
+/// #     implicit: Vec::new(),
+/// #     execution_order: Vec::new(),
+/// #     algebraic_loops: Vec::new(),
+/// #     eliminations: Vec::new(),
+/// #     pool,
+/// # };
+/// let compiled = CompiledModel::new(&model, &ModelConfig::default())?;
+/// assert_eq!(compiled.parameter_names(), ["R", "C", "tau"]);
+/// let mut ws = compiled.workspace();
+/// let mut p = [0.0; 3];
+/// compiled.prelude(&[2.0, 0.5], &mut p, &mut ws)?;
+/// assert_eq!(p, [2.0, 0.5, 1.0]);
+/// let (mut dxdt, mut jac) = ([0.0], [0.0]);
+/// compiled.rhs(1.5, &[1.0], &p, &mut dxdt, &mut ws)?;
+/// compiled.jacobian(1.5, &[1.0], &p, &mut jac, &mut ws)?;
+/// assert_eq!((dxdt, jac), ([4.0], [-1.0]));
+/// # Ok::<(), codegen::CodegenError>(())
+/// ```
 #[derive(Debug)]
 pub struct CompiledModel {
     id: u64,
@@ -130,16 +170,13 @@ impl CompiledModel {
     /// input, implicit unknown or `t`, if a requested output does not exist, or if the JIT
     /// is unavailable (choose [`Backend::Interpreter`] then).
     pub fn new(model: &StateModel, config: &ModelConfig) -> Result<CompiledModel, CodegenError> {
+        validate(model)?;
         let names = Names::new(model)?;
         let mut pool = Cow::Borrowed(&model.pool);
         let sensitivity_roots = if model.implicit.is_empty() {
             None
         } else {
-            Some(sensitivity_roots(
-                pool.to_mut(),
-                model,
-                &names.unknown_names,
-            ))
+            Some(sensitivity_roots(&mut pool, model, &names.unknown_names))
         };
         let (output_names, output_roots) = select_outputs(model, config.outputs.as_deref())?;
         let mut builder = ProgramBuilder::new(&pool);
@@ -469,6 +506,69 @@ impl CompiledModel {
     }
 }
 
+/// Check the sizes that the compiled functions' buffers rely on.
+fn validate(model: &StateModel) -> Result<(), CodegenError> {
+    let invalid = |detail: String| Err(CodegenError::InvalidModel { detail });
+    let (n_x, n_z) = (
+        model.states.len(),
+        model
+            .implicit
+            .iter()
+            .map(|b| b.unknowns.len())
+            .sum::<usize>(),
+    );
+    if model.rhs.len() != n_x {
+        return invalid(format!(
+            "{} states but {} right-hand sides",
+            n_x,
+            model.rhs.len()
+        ));
+    }
+    let mut matrices = vec![("jacobian", &model.jacobian, n_x, n_x)];
+    if model.unknown_jacobian.rows != 0 || model.unknown_jacobian.cols != 0 {
+        matrices.push(("unknown_jacobian", &model.unknown_jacobian, n_x, n_z));
+    }
+    for (i, block) in model.implicit.iter().enumerate() {
+        let n = block.unknowns.len();
+        if block.residuals.len() != n {
+            return invalid(format!(
+                "implicit block {i} has {n} unknowns but {} residuals",
+                block.residuals.len()
+            ));
+        }
+        matrices.push(("implicit block jacobian", &block.jacobian, n, n));
+        matrices.push((
+            "implicit block state_jacobian",
+            &block.state_jacobian,
+            n,
+            n_x,
+        ));
+    }
+    for (name, matrix, rows, cols) in matrices {
+        let outside = matrix
+            .pattern
+            .iter()
+            .find(|&&(r, c)| r as usize >= rows || c as usize >= cols);
+        if matrix.rows != rows
+            || matrix.cols != cols
+            || matrix.values.len() != matrix.pattern.len()
+            || outside.is_some()
+        {
+            return invalid(format!(
+                "{name} is {}×{} with {} entries for {} positions, expected {rows}×{cols}{}",
+                matrix.rows,
+                matrix.cols,
+                matrix.values.len(),
+                matrix.pattern.len(),
+                outside
+                    .map(|(r, c)| format!(", and has an entry at ({r}, {c})"))
+                    .unwrap_or_default()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// `(root, i)` for each root.
 fn indexed(roots: &[ExprId]) -> Vec<(ExprId, usize)> {
     roots
@@ -620,40 +720,76 @@ fn select_outputs(
 type SensitivityRoots = (Vec<ExprId>, [Vec<(u32, u32)>; 3]);
 
 /// The entries of `∂G/∂z` (every block's residuals against every unknown), `∂G/∂x` and
-/// `∂f/∂z`, differentiated in `pool`: roots in that order, and the three patterns.
+/// `∂f/∂z`: roots in that order, and the three patterns (rows and columns over all blocks).
+///
+/// They come from the model (each block's `jacobian` and `state_jacobian`, and
+/// `unknown_jacobian`); only what the model does not carry is differentiated here, in a copy
+/// of the pool: a residual reading another block's unknowns, or a model without
+/// `unknown_jacobian`.
 fn sensitivity_roots(
-    pool: &mut ExprPool,
+    pool: &mut Cow<'_, ExprPool>,
     model: &StateModel,
     unknowns: &[String],
 ) -> SensitivityRoots {
-    let residuals: Vec<ExprId> = model
-        .implicit
-        .iter()
-        .flat_map(|b| b.residuals.iter().copied())
-        .collect();
-    let states: Vec<String> = model.states.iter().map(|s| s.name.clone()).collect();
-    let mut roots = Vec::new();
+    // Pattern and roots of each of the three matrices, concatenated at the end.
     let mut patterns: [Vec<(u32, u32)>; 3] = Default::default();
-    let jobs: [(&[ExprId], &[String]); 3] = [
-        (&residuals, unknowns),
-        (&residuals, &states),
-        (&model.rhs, unknowns),
-    ];
-    for ((rows, columns), pattern) in jobs.into_iter().zip(&mut patterns) {
-        for (i, &row) in rows.iter().enumerate() {
-            let vars: HashSet<String> = pool.free_vars(row).into_iter().collect();
-            for (j, column) in columns.iter().enumerate() {
-                if vars.contains(column) {
-                    let d = pool.diff(row, column);
-                    if pool.const_value(d) != Some(0.0) {
-                        pattern.push((i as u32, j as u32));
-                        roots.push(d);
-                    }
+    let mut roots: [Vec<ExprId>; 3] = Default::default();
+    let mut offset = 0;
+    for block in &model.implicit {
+        let own = offset..offset + block.unknowns.len();
+        for (i, &g) in block.residuals.iter().enumerate() {
+            let vars = pool.free_vars(g);
+            for (j, unknown) in unknowns.iter().enumerate() {
+                let entry = if own.contains(&j) {
+                    block.jacobian.get(i, j - offset)
+                } else if vars.contains(unknown) {
+                    nonzero(pool.to_mut(), g, unknown)
+                } else {
+                    None
+                };
+                if let Some(d) = entry {
+                    patterns[0].push(((offset + i) as u32, j as u32));
+                    roots[0].push(d);
+                }
+            }
+        }
+        for (&(r, c), &v) in block
+            .state_jacobian
+            .pattern
+            .iter()
+            .zip(&block.state_jacobian.values)
+        {
+            patterns[1].push((r + offset as u32, c));
+            roots[1].push(v);
+        }
+        offset += block.unknowns.len();
+    }
+    let df_dz = &model.unknown_jacobian;
+    if df_dz.cols == unknowns.len() && df_dz.rows == model.rhs.len() {
+        patterns[2].extend_from_slice(&df_dz.pattern);
+        roots[2].extend_from_slice(&df_dz.values);
+    } else {
+        for (i, &f) in model.rhs.iter().enumerate() {
+            let vars = pool.free_vars(f);
+            for (j, unknown) in unknowns.iter().enumerate() {
+                if let Some(d) = vars
+                    .contains(unknown)
+                    .then(|| nonzero(pool.to_mut(), f, unknown))
+                    .flatten()
+                {
+                    patterns[2].push((i as u32, j as u32));
+                    roots[2].push(d);
                 }
             }
         }
     }
-    (roots, patterns)
+    (roots.concat(), patterns)
+}
+
+/// `∂e/∂name`, unless it simplifies to the constant 0.
+fn nonzero(pool: &mut ExprPool, e: ExprId, name: &str) -> Option<ExprId> {
+    let d = pool.diff(e, name);
+    (pool.const_value(d) != Some(0.0)).then_some(d)
 }
 
 /// `∂f/∂x`'s pattern, plus every `(i, k)` that can be non-zero through the unknowns: rows of

@@ -257,6 +257,52 @@ fn newton_solves_a_two_unknown_loop() {
 }
 
 #[test]
+fn a_block_reading_an_earlier_block_chains_the_jacobian() {
+    // Block 1 reads block 0's unknown p0; the model carries no ∂g1/∂p0, so it is derived here.
+    let mut model = fixtures::state_model(&Spec {
+        states: &[("P", "(Q - K4*ssqrt(w))/C", 1e6)],
+        parameters: &[
+            ("Q", 1e-4),
+            ("K1", 2e-5),
+            ("K2", 3e-5),
+            ("K3", 1e-5),
+            ("K4", 2e-5),
+            ("C", 1e-11),
+        ],
+        blocks: &[
+            (&["p0"], &["K1*ssqrt(P - p0) - K2*ssqrt(p0)"], &[0.0]),
+            (&["w"], &["K3*ssqrt(p0 - w) - K4*ssqrt(w)"], &[0.0]),
+        ],
+        ..Spec::default()
+    });
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        let mut dx = [0.0];
+        m.rhs(0.0, &[8e6], &p, &mut dx, &mut ws)
+            .expect("Newton converges");
+        let p0 = 8e6 * 4.0 / 13.0;
+        let w = p0 * 1.0 / 5.0;
+        let z = ws.unknowns();
+        assert!(
+            (z[0] - p0).abs() <= 1e-9 * p0 && (z[1] - w).abs() <= 1e-9 * w,
+            "{z:?}"
+        );
+        check_jacobian(&m, 0.0, &[8e6], &p, &mut ws);
+    }
+    // Without `unknown_jacobian` (an older model), ∂f/∂z is derived here too.
+    model.unknown_jacobian.rows = 0;
+    model.unknown_jacobian.cols = 0;
+    model.unknown_jacobian.pattern.clear();
+    model.unknown_jacobian.values.clear();
+    let m = compiled(&model, Backend::Jit);
+    let mut ws = m.workspace();
+    let p = parameters(&m, &mut ws);
+    check_jacobian(&m, 0.0, &[8e6], &p, &mut ws);
+}
+
+#[test]
 fn newton_failure_names_the_block_and_the_time() {
     let model = fixtures::state_model(&Spec {
         states: &[("x", "w", 0.0)],
@@ -397,4 +443,22 @@ fn one_model_many_threads() {
             .expect("Newton converges");
         assert!((dx[0] - r).abs() <= 1e-9 * r.abs(), "{} vs {r}", dx[0]);
     }
+}
+
+#[test]
+fn an_inconsistent_model_is_an_error() {
+    let mut model = fixtures::valve_cylinder();
+    model.jacobian.pattern[0] = (7, 0);
+    let err = CompiledModel::new(&model, &ModelConfig::default()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "invalid state model: jacobian is 3×3 with 5 entries for 5 positions, expected 3×3, and has an entry at (7, 0)"
+    );
+    let mut model = fixtures::valve_cylinder();
+    model.rhs.pop();
+    let err = CompiledModel::new(&model, &ModelConfig::default()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "invalid state model: 3 states but 2 right-hand sides"
+    );
 }

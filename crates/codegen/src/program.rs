@@ -3,7 +3,7 @@
 
 use crate::error::CodegenError;
 use crate::interp::{self, Inputs};
-use crate::jit::{self, JitProgram, OptLevel};
+use crate::jit::{self, JitProgram, OptLevel, RawFn};
 use crate::layout::Layout;
 use crate::lower::{self, Tape};
 use expr::{ExprId, ExprPool};
@@ -123,27 +123,45 @@ impl<'p> ProgramBuilder<'p> {
 
     /// Compile every function added.
     pub fn build(self, config: &CompileConfig) -> Result<Program, CodegenError> {
-        let engine = match config.backend {
-            Backend::Jit => Engine::Jit(Box::new(jit::compile(
+        let jit = match config.backend {
+            Backend::Jit => Some(Box::new(jit::compile(
                 &self.tapes,
                 config.opt_level,
                 config.verify,
             )?)),
-            Backend::Interpreter => Engine::Interpreter,
+            Backend::Interpreter => None,
         };
+        let entries = self
+            .tapes
+            .iter()
+            .enumerate()
+            .map(|(i, tape)| Entry {
+                lengths: [
+                    tape.n_states,
+                    tape.n_parameters,
+                    tape.n_unknowns,
+                    tape.n_out,
+                ],
+                code: jit.as_ref().map(|program| program.functions[i]),
+            })
+            .collect();
         let scratch_len = self.tapes.iter().map(|t| t.ops.len()).max().unwrap_or(0);
         Ok(Program {
+            entries,
             tapes: self.tapes,
-            engine,
+            jit,
             scratch_len,
         })
     }
 }
 
-#[derive(Debug)]
-enum Engine {
-    Jit(Box<JitProgram>),
-    Interpreter,
+/// What a call needs, kept small and together: the slice lengths and the machine code.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    /// `x`, `p`, `z`, `out`.
+    lengths: [usize; 4],
+    /// The entry point, `None` for the interpreter.
+    code: Option<RawFn>,
 }
 
 /// Compiled functions, callable from any thread (`Program: Send + Sync`).
@@ -151,8 +169,10 @@ enum Engine {
 /// Calls never allocate; the interpreter keeps its registers in a caller-owned [`Scratch`].
 #[derive(Debug)]
 pub struct Program {
+    entries: Vec<Entry>,
     tapes: Vec<Tape>,
-    engine: Engine,
+    /// Owns the code the entries point into (freed on drop, after which nothing calls it).
+    jit: Option<Box<JitProgram>>,
     scratch_len: usize,
 }
 
@@ -165,9 +185,9 @@ pub struct Scratch {
 impl Program {
     /// The back end that runs the functions.
     pub fn backend(&self) -> Backend {
-        match self.engine {
-            Engine::Jit(_) => Backend::Jit,
-            Engine::Interpreter => Backend::Interpreter,
+        match self.jit {
+            Some(_) => Backend::Jit,
+            None => Backend::Interpreter,
         }
     }
 
@@ -210,6 +230,7 @@ impl Program {
     /// Fails (without evaluating anything) if a slice length differs from what the function's
     /// layout needs, or if `f` is not a function of this program. A `scratch` from another
     /// program is grown once, on first use.
+    #[inline]
     pub fn eval(
         &self,
         f: FunctionId,
@@ -217,59 +238,77 @@ impl Program {
         out: &mut [f64],
         scratch: &mut Scratch,
     ) -> Result<(), CodegenError> {
-        let tape = self.tape(f)?;
-        check_lengths(tape, &args, out.len())?;
-        match &self.engine {
-            Engine::Jit(program) => {
-                let code = program.functions[f.0];
-                // SAFETY: `code` reads `x`, `p`, `z` at slot indices below the layout's counts and
-                // writes `out` below `n_out`, and `check_lengths` verified every slice is exactly
-                // that long; the code stays mapped while `self` (its owner) is borrowed.
-                unsafe {
-                    code(
-                        args.t,
-                        args.x.as_ptr(),
-                        args.p.as_ptr(),
-                        args.z.as_ptr(),
-                        out.as_mut_ptr(),
-                    )
-                };
-            }
-            Engine::Interpreter => {
-                if scratch.registers.len() < tape.ops.len() {
-                    scratch.registers.resize(self.scratch_len, 0.0);
-                }
-                let inputs = Inputs {
-                    t: args.t,
-                    x: args.x,
-                    p: args.p,
-                    z: args.z,
-                };
-                interp::run(tape, inputs, &mut scratch.registers, out);
-            }
+        let Some(entry) = self.entries.get(f.0) else {
+            return Err(self.unknown_function(f));
+        };
+        // Four scalar compares: comparing the arrays at once compiles to a vector load of
+        // freshly stored lengths, whose store-forwarding stall cost more than the RHS.
+        let [n_x, n_p, n_z, n_out] = entry.lengths;
+        if n_x != args.x.len() || n_p != args.p.len() || n_z != args.z.len() || n_out != out.len() {
+            return Err(self.length_mismatch(f, &args, out.len()));
+        }
+        match entry.code {
+            // SAFETY: the code reads `x`, `p`, `z` below the layout's counts and writes `out`
+            // below `n_out`, and every slice was just checked to be exactly that long; the code
+            // stays mapped while `self` (which owns it) is borrowed.
+            Some(code) => unsafe {
+                code(
+                    args.t,
+                    args.x.as_ptr(),
+                    args.p.as_ptr(),
+                    args.z.as_ptr(),
+                    out.as_mut_ptr(),
+                )
+            },
+            None => self.interpret(f, args, out, scratch),
         }
         Ok(())
     }
-}
 
-fn check_lengths(tape: &Tape, args: &Args<'_>, out: usize) -> Result<(), CodegenError> {
-    let checks = [
-        ("x", tape.n_states, args.x.len()),
-        ("p", tape.n_parameters, args.p.len()),
-        ("z", tape.n_unknowns, args.z.len()),
-        ("out", tape.n_out, out),
-    ];
-    for (argument, expected, found) in checks {
-        if expected != found {
-            return Err(CodegenError::LengthMismatch {
-                function: tape.name.clone(),
-                argument: argument.to_string(),
-                expected,
-                found,
-            });
+    fn interpret(&self, f: FunctionId, args: Args<'_>, out: &mut [f64], scratch: &mut Scratch) {
+        let tape = &self.tapes[f.0];
+        if scratch.registers.len() < tape.ops.len() {
+            scratch.registers.resize(self.scratch_len, 0.0);
+        }
+        let inputs = Inputs {
+            t: args.t,
+            x: args.x,
+            p: args.p,
+            z: args.z,
+        };
+        interp::run(tape, inputs, &mut scratch.registers, out);
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unknown_function(&self, f: FunctionId) -> CodegenError {
+        CodegenError::UnknownFunction {
+            index: f.0,
+            count: self.tapes.len(),
         }
     }
-    Ok(())
+
+    #[cold]
+    #[inline(never)]
+    fn length_mismatch(&self, f: FunctionId, args: &Args<'_>, out: usize) -> CodegenError {
+        let tape = &self.tapes[f.0];
+        let checks = [
+            ("x", tape.n_states, args.x.len()),
+            ("p", tape.n_parameters, args.p.len()),
+            ("z", tape.n_unknowns, args.z.len()),
+            ("out", tape.n_out, out),
+        ];
+        let (argument, expected, found) = checks
+            .into_iter()
+            .find(|(_, expected, found)| expected != found)
+            .unwrap_or(("out", tape.n_out, out));
+        CodegenError::LengthMismatch {
+            function: tape.name.clone(),
+            argument: argument.to_string(),
+            expected,
+            found,
+        }
+    }
 }
 
 /// One compiled function with its own scratch space: the convenience form of

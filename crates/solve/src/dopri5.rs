@@ -51,6 +51,9 @@ const D7: f64 = 69997945.0 / 29380423.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
+/// `ln(1e-4)`: the smallest `facold`, and `facold^−β` for the first step (`facold = 1e-4`).
+const LN_FACOLD_MIN: f64 = -9.210_340_371_976_182;
+const FACOLD0_POW: f64 = 1.445_439_770_745_927_4;
 /// `1/fac1` and `1/fac2`: the step may shrink to 0.2·h and grow to 10·h.
 const FACC1: f64 = 1.0 / 0.2;
 const FACC2: f64 = 1.0 / 10.0;
@@ -61,7 +64,8 @@ pub(crate) struct Dopri5 {
     t_prev: f64,
     h: f64,
     h_last: f64,
-    facold: f64,
+    /// `facold^−β` of the PI controller, `facold = max(err_prev, 1e-4)`.
+    facold_pow: f64,
     rejected: bool,
     x: Vec<f64>,
     x_prev: Vec<f64>,
@@ -84,7 +88,7 @@ impl Dopri5 {
             t_prev: 0.0,
             h: 0.0,
             h_last: 0.0,
-            facold: 1e-4,
+            facold_pow: FACOLD0_POW,
             rejected: false,
             x: v(),
             x_prev: v(),
@@ -100,39 +104,51 @@ impl Dopri5 {
     /// `y1`, `f(t + h, y1)` in `k[6]`, and returns the scaled error norm.
     fn attempt<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64) -> Result<f64, Failure> {
         let t = self.t;
-        let x = &self.x;
-        let y = &mut self.tmp;
+        let n = self.x.len();
+        // Re-slicing every vector to `n` once lets the compiler drop the bounds checks below. Each
+        // stage point adds the newest stage last, so only one multiply-add per stage waits for
+        // the RHS (floating-point sums are not reassociated by the compiler).
+        let x = &self.x[..n];
+        let y = &mut self.tmp[..n];
         let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
-        for i in 0..x.len() {
+        let k1 = &k1[..n];
+        for i in 0..n {
             y[i] = x[i] + h * A21 * k1[i];
         }
         ctx.eval(t + C2 * h, y, k2)?;
-        for i in 0..x.len() {
-            y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        let k2 = &k2[..n];
+        for i in 0..n {
+            y[i] = (x[i] + h * A31 * k1[i]) + h * A32 * k2[i];
         }
         ctx.eval(t + C3 * h, y, k3)?;
-        for i in 0..x.len() {
-            y[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        let k3 = &k3[..n];
+        for i in 0..n {
+            y[i] = (x[i] + h * (A41 * k1[i] + A42 * k2[i])) + h * A43 * k3[i];
         }
         ctx.eval(t + C4 * h, y, k4)?;
-        for i in 0..x.len() {
-            y[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        let k4 = &k4[..n];
+        for i in 0..n {
+            y[i] = (x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i])) + h * A54 * k4[i];
         }
         ctx.eval(t + C5 * h, y, k5)?;
-        for i in 0..x.len() {
-            y[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        let k5 = &k5[..n];
+        for i in 0..n {
+            y[i] = (x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]))
+                + h * A65 * k5[i];
         }
         ctx.eval(t + h, y, k6)?;
-        let y1 = &mut self.y1;
-        for i in 0..x.len() {
-            y1[i] =
-                x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        let k6 = &k6[..n];
+        let y1 = &mut self.y1[..n];
+        for i in 0..n {
+            y1[i] = (x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]))
+                + h * A76 * k6[i];
         }
         ctx.eval(t + h, y1, k7)?;
+        let k7 = &k7[..n];
         // The embedded error estimate, reusing `tmp`.
-        for i in 0..x.len() {
-            y[i] =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        for i in 0..n {
+            y[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i])
+                + h * E7 * k7[i];
         }
         Ok(ctx.error_norm(y, x, y1))
     }
@@ -176,7 +192,7 @@ impl Stepper for Dopri5 {
                 ctx.initial_step(t, x, k1, (k2, k3), 5)?
             }
         };
-        self.facold = 1e-4;
+        self.facold_pow = FACOLD0_POW;
         self.rejected = false;
         self.dense_ready = false;
         Ok(())
@@ -202,11 +218,14 @@ impl Stepper for Dopri5 {
                 }
                 Err(f) => return Err(f),
             };
-            let fac11 = err.powf(EXPO1);
+            // err^EXPO1 and facold^−BETA through one logarithm per attempt (two `powf` cost
+            // more than the rest of the controller).
+            let ln_err = err.ln();
+            let fac11 = (EXPO1 * ln_err).exp();
             if err <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
+                let fac = (fac11 * self.facold_pow / SAFE).clamp(FACC2, FACC1);
                 let mut h_new = h / fac;
-                self.facold = err.max(1e-4);
+                self.facold_pow = (-BETA * ln_err.max(LN_FACOLD_MIN)).exp();
                 if self.rejected {
                     h_new = h_new.min(h);
                 }
@@ -267,5 +286,16 @@ impl Stepper for Dopri5 {
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.x_prev[i] + s * (r1[i] + s1 * (r2[i] + s * (r3[i] + s1 * r4[i])));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn controller_constants() {
+        assert!((LN_FACOLD_MIN - 1e-4f64.ln()).abs() < 1e-15);
+        assert!((FACOLD0_POW - 1e-4f64.powf(-BETA)).abs() < 1e-15);
     }
 }

@@ -33,7 +33,9 @@ pub fn solve<R: Rhs + ?Sized>(
     check_inputs(n, x0, grid)?;
     let (t0, t_end) = (grid[0], grid[grid.len() - 1]);
     let settings = Settings::new(config, n, t0, t_end)?;
-    let names = rhs.state_names();
+    let mut names = rhs.state_names();
+    names.truncate(n);
+    names.extend((names.len()..n).map(|i| format!("x[{i}]")));
     match solver {
         Solver::Rk4 { dt } => {
             if !(dt.is_finite() && dt > 0.0) {
@@ -65,6 +67,9 @@ pub fn uniform_grid(t0: f64, t_end: f64, points: usize) -> Vec<f64> {
 
 fn check_inputs(n: usize, x0: &[f64], grid: &[f64]) -> Result<(), SolveError> {
     let invalid = |m: String| Err(SolveError::InvalidInput(m));
+    if n == 0 {
+        return invalid("the model has no states".to_owned());
+    }
     if x0.len() != n {
         return invalid(format!(
             "x0 has {} values but the model has {n} states",
@@ -244,7 +249,7 @@ mod tests {
                 panic!("{solver:?}: {traj:?}")
             };
             assert_eq!(traj.times, grid);
-            for (t, row) in traj.times.iter().zip(&traj.states) {
+            for (t, row) in traj.times.iter().zip(traj.rows()) {
                 let exact = (-t).exp();
                 assert!(
                     (row[0] - exact).abs() < 1e-8,

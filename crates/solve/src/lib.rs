@@ -19,9 +19,9 @@
 //! .with_names(&["x", "v"]);
 //! let grid = uniform_grid(0.0, 5.0, 501);
 //! let traj = solve(&rhs, &[0.01, 0.0], &grid, Solver::Dopri5, &Config::default())?;
-//! assert_eq!(traj.states.len(), 501);
+//! assert_eq!(traj.times.len(), 501);
 //! // The oscillation has decayed by e^(−c·t/2m) = e^(−1).
-//! let amplitude = traj.states[400..].iter().map(|row| row[0].abs()).fold(0.0, f64::max);
+//! let amplitude = traj.rows().skip(400).map(|row| row[0].abs()).fold(0.0, f64::max);
 //! assert!(amplitude < 0.01 * (-0.8f64).exp() && amplitude > 0.01 * (-1.2f64).exp());
 //! # Ok::<(), solve::SolveError>(())
 //! ```
@@ -49,6 +49,10 @@
 //! NaN or infinite derivatives, states, event functions or Jacobian entries, step-size collapse,
 //! an exhausted step budget, a singular iteration matrix and errors raised by the right-hand side
 //! end the solve with a [`SolveError`] that names the state, the time and the last good values.
+//! The adaptive methods first retry a step whose trial stage gave a non-finite derivative with a
+//! quarter of the step (at most 10 times per solve): a stage that overshot into a region where
+//! the model is undefined is not a failure of the model, and the retries pin down the time at
+//! which a derivative that really turns NaN does so.
 //!
 //! # Work and allocation
 //!

@@ -27,9 +27,12 @@ pub struct Trajectory {
     pub names: Vec<String>,
     /// The output times: the requested grid, up to the stop time if an event stopped the solve.
     pub times: Vec<f64>,
-    /// One row per time, one column per state. Rows are interpolated with the method's dense
-    /// output, not produced by landing steps on the grid.
-    pub states: Vec<Vec<f64>>,
+    /// The states, one row per time, row-major: the state at `times[i]` is
+    /// `states[i·n .. (i+1)·n]` with `n = names.len()` (use [`row`](Self::row) or
+    /// [`rows`](Self::rows)). One flat buffer, so writing the output allocates nothing per row.
+    /// Rows are interpolated with the method's dense output, not produced by landing steps on the
+    /// grid.
+    pub states: Vec<f64>,
     /// Events in the order they happened.
     pub events: Vec<EventRecord>,
     /// Why the solve ended.
@@ -39,21 +42,38 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// The number of states (columns).
+    pub fn n_states(&self) -> usize {
+        self.names.len()
+    }
+
+    /// The state at `times[i]`.
+    pub fn row(&self, i: usize) -> Option<&[f64]> {
+        let n = self.n_states();
+        self.states.get(i * n..(i + 1) * n)
+    }
+
+    /// The states, one slice per output time.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        self.states.chunks_exact(self.n_states().max(1))
+    }
+
     /// The state at the last output time.
     pub fn final_state(&self) -> Option<&[f64]> {
-        self.states.last().map(Vec::as_slice)
+        self.times.len().checked_sub(1).and_then(|i| self.row(i))
     }
 
     /// The history of state `index` over the output times (`None` if there is no such state).
     pub fn column(&self, index: usize) -> Option<Vec<f64>> {
-        (index < self.names.len()).then(|| self.states.iter().map(|row| row[index]).collect())
+        (index < self.n_states()).then(|| self.rows().map(|row| row[index]).collect())
     }
 }
 
 /// Fills the preallocated output rows as the integration passes the grid times.
 pub(crate) struct OutputWriter<'g> {
     grid: &'g [f64],
-    states: Vec<Vec<f64>>,
+    n: usize,
+    states: Vec<f64>,
     next: usize,
 }
 
@@ -61,10 +81,12 @@ impl<'g> OutputWriter<'g> {
     /// Rows for every grid time, allocated now so the integration loop never allocates; row 0 is
     /// the initial state.
     pub(crate) fn new(grid: &'g [f64], x0: &[f64]) -> Self {
-        let mut states = vec![vec![0.0; x0.len()]; grid.len()];
-        states[0].copy_from_slice(x0);
+        let n = x0.len();
+        let mut states = vec![0.0; n * grid.len()];
+        states[..n].copy_from_slice(x0);
         Self {
             grid,
+            n,
             states,
             next: 1,
         }
@@ -74,7 +96,7 @@ impl<'g> OutputWriter<'g> {
     pub(crate) fn emit_through<S: Stepper>(&mut self, stepper: &mut S, t_limit: f64) {
         while self.next < self.grid.len() && self.grid[self.next] <= t_limit {
             let t = self.grid[self.next];
-            let row = &mut self.states[self.next];
+            let row = &mut self.states[self.next * self.n..(self.next + 1) * self.n];
             if t == stepper.t() {
                 row.copy_from_slice(stepper.x());
             } else {
@@ -85,8 +107,8 @@ impl<'g> OutputWriter<'g> {
     }
 
     /// The grid times and rows written so far.
-    pub(crate) fn finish(mut self) -> (Vec<f64>, Vec<Vec<f64>>) {
-        self.states.truncate(self.next);
+    pub(crate) fn finish(mut self) -> (Vec<f64>, Vec<f64>) {
+        self.states.truncate(self.next * self.n);
         (self.grid[..self.next].to_vec(), self.states)
     }
 }

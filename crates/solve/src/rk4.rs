@@ -131,3 +131,25 @@ impl Stepper for Rk4 {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_return_to_the_lattice_after_a_restart() {
+        let mut rk4 = Rk4::new(1, 0.1, 0.0);
+        rk4.t = 0.25; // restarted at an event between lattice times
+        assert!((rk4.next_target(1.0) - 0.3).abs() < 1e-15);
+        rk4.t = 0.1 + 0.2; // 0.30000000000000004: a lattice time, up to rounding
+        assert!((rk4.next_target(1.0) - 0.4).abs() < 1e-15);
+        rk4.t = 0.95;
+        assert_eq!(rk4.next_target(0.98), 0.98, "never past the limit");
+        rk4.t = 0.9;
+        assert_eq!(
+            rk4.next_target(1.0 + 1e-9),
+            1.0 + 1e-9,
+            "no sliver step before t_end"
+        );
+    }
+}

@@ -232,12 +232,12 @@ impl Rodas4 {
                 .max(floor)
                 .max(1e-5);
             let perturbed = xj + sqrt_eps * typical;
-            let delta = perturbed - xj;
+            let inv_delta = 1.0 / (perturbed - xj);
             self.fd_x[j] = perturbed;
             ctx.eval(t, &self.fd_x, &mut self.fd_f)?;
             self.fd_x[j] = xj;
             for i in 0..n {
-                self.jac[i * n + j] = (self.fd_f[i] - self.f0[i]) / delta;
+                self.jac[i * n + j] = (self.fd_f[i] - self.f0[i]) * inv_delta;
             }
         }
         Ok(())
@@ -251,22 +251,38 @@ impl Rodas4 {
         h: f64,
     ) -> Result<Option<f64>, Failure> {
         let autonomous = ctx.rhs.is_autonomous();
+        let (n, inv_h) = (self.n, 1.0 / h);
         for i in 0..6 {
             let (done, rest) = self.u.split_at_mut(i);
-            let ui = &mut rest[0];
+            let ui = &mut rest[0][..n];
             let f = if i == 0 {
-                &self.f0
+                &self.f0[..n]
             } else {
-                for (k, y) in self.y.iter_mut().enumerate() {
-                    *y = self.x[k] + done.iter().zip(&A[i]).map(|(u, a)| a * u[k]).sum::<f64>();
+                // The stage point x + Σ a_ij u_j, accumulated one vector at a time.
+                let y = &mut self.y[..n];
+                y.copy_from_slice(&self.x[..n]);
+                for (u, a) in done.iter().zip(&A[i]) {
+                    for (y, u) in y.iter_mut().zip(&u[..n]) {
+                        *y += a * u;
+                    }
                 }
-                ctx.eval(self.t + C[i] * h, &self.y, &mut self.dy)?;
-                &self.dy
+                ctx.eval(self.t + C[i] * h, y, &mut self.dy)?;
+                &self.dy[..n]
             };
-            let hd = if autonomous { 0.0 } else { h * D[i] };
-            for k in 0..self.n {
-                let coupling: f64 = done.iter().zip(&CC[i]).map(|(u, c)| c * u[k]).sum();
-                ui[k] = f[k] + hd * self.ft[k] + coupling / h;
+            // The right-hand side f + h·γ_i·∂f/∂t + Σ (c_ij/h) u_j, then the solve in place.
+            if autonomous {
+                ui.copy_from_slice(f);
+            } else {
+                let hd = h * D[i];
+                for ((ui, f), ft) in ui.iter_mut().zip(f).zip(&self.ft[..n]) {
+                    *ui = f + hd * ft;
+                }
+            }
+            for (u, c) in done.iter().zip(&CC[i]) {
+                let c = c * inv_h;
+                for (ui, u) in ui.iter_mut().zip(&u[..n]) {
+                    *ui += c * u;
+                }
             }
             ctx.stats.linear_solves += 1;
             if !self.lu.solve(ui) {
@@ -288,10 +304,10 @@ impl Rodas4 {
         err: f64,
         t_new: f64,
     ) -> Result<(), Failure> {
-        let mut fac = (err.powf(0.25) / SAFE).clamp(FAC_MIN, FAC_MAX);
+        let mut fac = (err.sqrt().sqrt() / SAFE).clamp(FAC_MIN, FAC_MAX);
         self.accepted += 1;
         if self.accepted > 1 {
-            let gus = (self.h_acc / h) * (err * err / self.err_acc).powf(0.25) / SAFE;
+            let gus = (self.h_acc / h) * (err * err / self.err_acc).sqrt().sqrt() / SAFE;
             fac = fac.max(gus.clamp(FAC_MIN, FAC_MAX));
         }
         self.h_acc = h;
@@ -388,7 +404,8 @@ impl Stepper for Rodas4 {
                 return Err(Failure::StepTooSmall { t: self.t, h });
             }
             self.rejected = true;
-            self.h = (h / (err.powf(0.25) / SAFE).clamp(FAC_MIN, FAC_MAX)).max(ctx.settings.h_min);
+            self.h =
+                (h / (err.sqrt().sqrt() / SAFE).clamp(FAC_MIN, FAC_MAX)).max(ctx.settings.h_min);
         }
     }
 
@@ -420,9 +437,13 @@ impl Stepper for Rodas4 {
         }
         if !self.dense_ready {
             let [c2, c3] = &mut self.dense;
-            for k in 0..self.n {
-                c2[k] = self.u[..5].iter().zip(&D2).map(|(u, d)| d * u[k]).sum();
-                c3[k] = self.u[..5].iter().zip(&D3).map(|(u, d)| d * u[k]).sum();
+            c2.fill(0.0);
+            c3.fill(0.0);
+            for ((u, d2), d3) in self.u[..5].iter().zip(&D2).zip(&D3) {
+                for ((c2, c3), u) in c2.iter_mut().zip(c3.iter_mut()).zip(u) {
+                    *c2 += d2 * u;
+                    *c3 += d3 * u;
+                }
             }
             self.dense_ready = true;
         }

@@ -16,7 +16,8 @@ pub struct Stats {
     pub linear_solves: u64,
     /// Steps accepted.
     pub steps_accepted: u64,
-    /// Steps rejected by the error test (or retried after a singular iteration matrix).
+    /// Step attempts not kept: rejected by the error test, retried after a singular iteration
+    /// matrix or a non-finite trial stage, or discarded to land the step on an event.
     pub steps_rejected: u64,
     /// Evaluations of the event functions (once per step plus the root searches).
     pub event_calls: u64,

@@ -47,8 +47,9 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
         retry
     }
 
-    /// `out = f(t, x)`, counted and checked for NaN/Inf.
-    #[inline]
+    /// `out = f(t, x)`, counted and checked for NaN/Inf. Always inlined: the integrators call it
+    /// in their innermost loop, and inlining lets a small RHS be scheduled with the stage sums.
+    #[inline(always)]
     pub(crate) fn eval(&mut self, t: f64, x: &[f64], out: &mut [f64]) -> Result<(), Failure> {
         self.stats.rhs_calls += 1;
         if let Err(e) = self.rhs.eval(t, x, out) {
@@ -81,14 +82,16 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     /// a non-finite result counts as a huge error (the step is rejected and shrunk).
     #[inline]
     pub(crate) fn error_norm(&self, err: &[f64], y0: &[f64], y1: &[f64]) -> f64 {
-        let s = &self.settings;
+        let n = err.len();
+        let (y0, y1) = (&y0[..n], &y1[..n]);
+        let (rtol, atol) = (&self.settings.rtol[..n], &self.settings.atol[..n]);
         let mut sum = 0.0;
-        for ((((e, a), b), rtol), atol) in err.iter().zip(y0).zip(y1).zip(&s.rtol).zip(&s.atol) {
-            let sk = atol + rtol * a.abs().max(b.abs());
-            let r = e / sk;
+        for i in 0..n {
+            let sk = atol[i] + rtol[i] * y0[i].abs().max(y1[i].abs());
+            let r = err[i] / sk;
             sum += r * r;
         }
-        let norm = (sum / err.len().max(1) as f64).sqrt();
+        let norm = (sum / n.max(1) as f64).sqrt();
         if norm.is_nan() { f64::INFINITY } else { norm }
     }
 

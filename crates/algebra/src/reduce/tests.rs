@@ -842,3 +842,93 @@ proptest::proptest! {
         }
     }
 }
+
+/// Two orifices feeding a line inertance: the loop is torn to `p0`, the state's right-hand side
+/// reads the unknown, and `∂f/∂x + ∂f/∂z·dz/dx` (from `unknown_jacobian` and the block's
+/// `∂g/∂z`, `∂g/∂x`) matches central differences of the Newton-solved right-hand side.
+#[test]
+fn implicit_block_gives_the_total_jacobian() {
+    let mut f = Fixture::new();
+    f.param("Ps", 1e7)
+        .param("Pt", 1e5)
+        .param("K1", 2e-5)
+        .param("K2", 3e-5)
+        .param("L", 1e8);
+    f.law("Se", EffortSource, Law::Source, "Ps")
+        .el("J1", OneJunction)
+        .law("R1", Resistor, Law::FlowOfEffort, "K1*ssqrt(dp1)")
+        .el("J0", ZeroJunction)
+        .law("R2", Resistor, Law::FlowOfEffort, "K2*ssqrt(p0)")
+        .el("J1b", OneJunction)
+        .law("L", Inertia, Law::Inertance, "L")
+        .law("Tank", EffortSource, Law::Source, "Pt");
+    f.bond("b1", "Se", "J1", "Ps", "q", "J1")
+        .bond("b2", "J1", "R1", "dp1", "q", "R1")
+        .bond("b3", "J1", "J0", "p0", "q", "J1")
+        .bond("b4", "J0", "R2", "p0", "q2", "J0")
+        .bond("b5", "J0", "J1b", "p0", "ql", "J1b")
+        .bond("b6", "J1b", "L", "pl", "ql", "L")
+        .bond("b7", "J1b", "Tank", "Pt", "ql", "J1b");
+    let m = model(&f);
+    assert_eq!(m.state_names(), ["ql"]);
+    assert_eq!(m.implicit.len(), 1);
+    let block = &m.implicit[0];
+    assert_eq!(block.unknowns, ["p0"]);
+    assert_eq!(m.jacobian.nnz(), 0);
+    assert_eq!(m.unknown_jacobian.pattern, [(0, 0)]);
+    // Newton on the block for a given ql; then f(ql).
+    let solve = |ql: f64| {
+        let mut at = point(&m, &[("ql", ql), ("p0", 5e6)]);
+        for _ in 0..50 {
+            let g = eval(&m, block.residuals[0], &at);
+            let dg = eval(&m, block.jacobian.values[0], &at);
+            *at.get_mut("p0").unwrap() -= g / dg;
+        }
+        at
+    };
+    for ql in [-2e-4, 1e-5, 3e-4] {
+        let at = solve(ql);
+        let h = 1e-9;
+        let fd =
+            (eval(&m, m.rhs[0], &solve(ql + h)) - eval(&m, m.rhs[0], &solve(ql - h))) / (2.0 * h);
+        let dfdz = eval(&m, m.unknown_jacobian.values[0], &at);
+        let dgdz = eval(&m, block.jacobian.values[0], &at);
+        let dgdx = eval(&m, block.state_jacobian.get(0, 0).unwrap(), &at);
+        let total = -dfdz * dgdx / dgdz;
+        assert!(close(total, fd, 1e-5), "ql = {ql}: {total} vs {fd}");
+    }
+}
+
+/// Two inertias on one 1-junction (no TF): the second is rigidly tied to the first and the
+/// effective inertia is the plain sum.
+#[test]
+fn inertias_on_one_junction_add() {
+    let mut f = Fixture::new();
+    f.param("I1", 1.0)
+        .param("I2", 2.0)
+        .param("C1", 3.0)
+        .input("F", "0");
+    f.law("Fin", EffortSource, Law::Source, "F")
+        .el("J1", OneJunction)
+        .law("I1", Inertia, Law::Inertance, "I1")
+        .law("I2", Inertia, Law::Inertance, "I2")
+        .law("C1", Capacitor, Law::Capacitance, "C1");
+    f.bond("b1", "Fin", "J1", "F", "v", "J1")
+        .bond("b2", "J1", "I1", "F1", "v", "I1")
+        .bond("b3", "J1", "I2", "F2", "v", "J1")
+        .bond("b4", "J1", "C1", "Fc", "v", "J1");
+    let m = model(&f);
+    assert_eq!(m.state_names(), ["v", "Fc"]);
+    assert_eq!(
+        m.eliminations,
+        ["I2 is rigidly tied to I1: effective inertia I1 + I2 on state v"]
+    );
+    let err = crate::AlgebraError::SecondDerivative {
+        element: "I3".into(),
+        variable: "v3".into(),
+    };
+    assert!(
+        err.to_string()
+            .starts_with("I3 is in derivative causality but `v3` depends on another")
+    );
+}

@@ -123,15 +123,33 @@ fn trajectory_round_trips_through_json() {
         (&back.names, &back.times.len(), &back.stop, &back.stats),
         (&traj.names, &11, &traj.stop, &traj.stats)
     );
-    for (a, b) in back
-        .states
-        .iter()
-        .flatten()
-        .zip(traj.states.iter().flatten())
-    {
+    for (a, b) in back.states.iter().zip(&traj.states) {
         assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "{a} vs {b}");
     }
     assert_eq!(traj.names, ["q", "i"]);
     assert_eq!(traj.column(1).map(|c| c.len()), Some(11));
     assert!(traj.column(2).is_none());
+}
+
+#[test]
+fn dopri5_work_accounting_and_h_max() {
+    // Six evaluations per attempt (FSAL) plus f(t0) and the initial-step probe.
+    let m = MassSpringDamper::book();
+    let grid = uniform_grid(0.0, 3.0, 31);
+    let cfg = Config {
+        h_max: Some(1e-2),
+        ..Config::default()
+    };
+    let traj = solve(&m, &m.x0(), &grid, Solver::Dopri5, &cfg).unwrap_or_else(|e| panic!("{e}"));
+    let s = traj.stats;
+    assert_eq!(s.rhs_calls, 6 * s.steps_attempted() + 2);
+    assert!(
+        s.steps_accepted >= 300,
+        "h_max = 10 ms over 3 s: {}",
+        s.steps_accepted
+    );
+    assert_eq!((s.jacobian_calls, s.lu_factorisations, s.events), (0, 0, 0));
+    assert_eq!(traj.final_state(), traj.row(30));
+    assert_eq!(traj.rows().len(), 31);
+    assert_eq!(traj.n_states(), 2);
 }

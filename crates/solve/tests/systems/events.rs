@@ -159,7 +159,7 @@ fn directions_select_the_crossings_and_events_come_in_order() {
         assert!((seen[0].1 - 0.5).abs() < 1e-9);
         assert_eq!(seen[1].0, 0);
         assert!((seen[1].1 - 1.0).abs() < 1e-9);
-        assert!((traj.states[3][0] + 2.0).abs() < 1e-9);
+        assert!((traj.states[3] + 2.0).abs() < 1e-9);
     }
 }
 
@@ -176,4 +176,49 @@ fn rhs_without_events_records_none() {
     .unwrap_or_else(|e| panic!("{e}"));
     assert!(traj.events.is_empty());
     assert_eq!(traj.stats.event_calls, 0);
+}
+
+/// Two event functions with the same root, `x − 0.5` and `2x − 1`, on `dx/dt = 1`.
+struct Twins;
+
+impl Rhs for Twins {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn eval(&self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        dx[0] = 1.0;
+        Ok(())
+    }
+    fn n_events(&self) -> usize {
+        2
+    }
+    fn event_spec(&self, index: usize) -> EventSpec {
+        let action = if index == 1 {
+            EventAction::Stop
+        } else {
+            EventAction::Restart
+        };
+        EventSpec::new(Direction::Rising, action)
+    }
+    fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
+        g[0] = x[0] - 0.5;
+        g[1] = 2.0 * x[0] - 1.0;
+        Ok(())
+    }
+}
+
+#[test]
+fn simultaneous_events_are_all_recorded_and_stop_wins() {
+    for solver in SOLVERS {
+        let traj = solve(&Twins, &[0.0], &[0.0, 1.0], solver, &Config::default());
+        let traj = traj.unwrap_or_else(|e| panic!("{e}"));
+        let indices: Vec<usize> = traj.events.iter().map(|e| e.index).collect();
+        assert_eq!(indices, [0, 1], "{solver:?}");
+        assert_eq!(traj.events[0].time, traj.events[1].time);
+        let StopReason::Event { index: 1, time } = traj.stop else {
+            panic!("{:?}", traj.stop)
+        };
+        assert!((time - 0.5).abs() <= 1e-9);
+        assert_eq!(traj.times, [0.0], "no grid time after the stop");
+    }
 }

@@ -216,7 +216,7 @@ fn singular_iteration_matrix_halves_the_step() {
     assert!(traj.stats.steps_rejected >= 1);
     assert_eq!(traj.stats.lu_factorisations, traj.stats.steps_attempted());
     assert!(
-        (traj.states[1][0] - 1.0).abs() < 1e-12,
+        (traj.states[1] - 1.0).abs() < 1e-12,
         "x stays at the equilibrium"
     );
 }

@@ -16,7 +16,7 @@ pub(crate) fn relative_errors<M: Exact>(model: &M, traj: &Trajectory) -> Vec<f64
     let n = model.n_states();
     let mut err = vec![0.0f64; n];
     let mut peak = vec![0.0f64; n];
-    for (t, row) in traj.times.iter().zip(&traj.states) {
+    for (t, row) in traj.times.iter().zip(traj.rows()) {
         let exact = model.exact(*t);
         for i in 0..n {
             err[i] = err[i].max((row[i] - exact[i]).abs());

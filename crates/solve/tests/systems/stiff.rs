@@ -67,7 +67,7 @@ fn finite_difference_jacobian_matches_analytic_one() {
         s.rhs_calls,
         1 + 4 * s.jacobian_calls + 5 * s.steps_attempted()
     );
-    for (ra, rb) in a.states.iter().zip(&b.states) {
+    for (ra, rb) in a.rows().zip(b.rows()) {
         for (x, y) in ra.iter().zip(rb) {
             assert!((x - y).abs() <= 1e-6 * x.abs().max(1e-3), "{x} vs {y}");
         }
