@@ -114,3 +114,58 @@ fn draw_writes_dot_and_svg() {
     assert!(svg.starts_with("<svg") || svg.starts_with("<?xml"), "{svg}");
     assert!(svg.contains("</svg>"));
 }
+
+#[test]
+fn equations_prints_the_book_set_the_state_model_and_latex() {
+    let book = hydrobond(&["equations", "examples/valve_cylinder_load.hbm"]);
+    assert_eq!(book.status.code(), Some(0), "{}", text(&book.stderr));
+    let book = text(&book.stdout);
+    assert!(book.contains("1-junction J1L: dPv = SP - Pa"), "{book}");
+    assert!(book.contains("10 power variables, 10 equations"), "{book}");
+
+    let state = hydrobond(&[
+        "equations",
+        "--form",
+        "state",
+        "examples/valve_cylinder_load.hbm",
+    ]);
+    let state = text(&state.stdout);
+    assert!(
+        state.contains("dPa/dt = (K*Xv*ssqrt(Ps - Pa) - A*Xm_dot)/Ca"),
+        "{state}"
+    );
+
+    let latex = hydrobond(&[
+        "equations",
+        "--form",
+        "latex",
+        "examples/valve_cylinder_load.hbm",
+    ]);
+    let latex = text(&latex.stdout);
+    assert_eq!(latex.matches("\\begin{align*}").count(), 3, "{latex}");
+}
+
+#[test]
+fn equations_json_reads_back_through_the_expression_parser() {
+    let out = hydrobond(&["equations", "--json", "examples/cylinder_load.hbm"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("valid JSON");
+    let states = doc["states"].as_array().expect("states");
+    assert_eq!(states.len(), 2);
+    let mut pool = hydrobond::expr::ExprPool::new();
+    for s in states {
+        let derivative = s["derivative"].as_str().expect("derivative text");
+        pool.parse(derivative).expect("parses back");
+    }
+}
+
+#[test]
+fn equations_of_a_conflicted_model_exit_one() {
+    let out = hydrobond(&["equations", "examples/diagnostics/source_conflict.hbm"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("conflicts"),
+        "{}",
+        text(&out.stderr)
+    );
+}
