@@ -91,3 +91,29 @@ fn pump_node_loop_is_kept_implicit() {
     assert!(!d.state.algebraic_loops.is_empty(), "{}", d.state);
     insta::assert_snapshot!(d.state.to_string());
 }
+
+/// The dimension of every power variable of Fig. 5.12d follows from the model's units.
+#[test]
+fn valve_cylinder_load_variables_carry_si_dimensions() {
+    use hydrobond::expr::units::Dimension;
+    let d = derive("valve_cylinder_load.hbm");
+    let dims = d.equations.dimensions();
+    for (name, dim) in [
+        ("SP", Dimension::PRESSURE),
+        ("dPv", Dimension::PRESSURE),
+        ("Pa", Dimension::PRESSURE),
+        ("Qs", Dimension::VOLUME_FLOW),
+        ("Qc", Dimension::VOLUME_FLOW),
+        ("Qa", Dimension::VOLUME_FLOW),
+        ("Fa", Dimension::FORCE),
+        ("Ff", Dimension::FORCE),
+        ("Fm", Dimension::FORCE),
+        ("Xm_dot", Dimension::VELOCITY),
+        (
+            "Ca",
+            Dimension::VOLUME.checked_div(Dimension::PRESSURE).unwrap(),
+        ),
+    ] {
+        assert_eq!(dims.get(name), Some(&dim), "{name}: {dims:?}");
+    }
+}

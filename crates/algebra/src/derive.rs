@@ -470,6 +470,11 @@ impl<'g> Writer<'g> {
                     dimension: p.dimension,
                 })
                 .collect(),
+            input_dimensions: graph
+                .inputs()
+                .values()
+                .map(|i| (i.name.clone(), i.dimension))
+                .collect(),
             inputs: graph
                 .inputs()
                 .values()

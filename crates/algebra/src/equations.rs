@@ -114,6 +114,9 @@ pub struct EquationSet {
     pub prelude: Vec<Definition>,
     /// [`graph::BondGraph::distinct_power_variables`] of the source graph, for the count check.
     pub graph_power_variables: usize,
+    /// The SI dimension of each input, by name.
+    #[serde(default)]
+    pub input_dimensions: std::collections::BTreeMap<String, expr::units::Dimension>,
 }
 
 /// The result of the count check of §5.5.5 step 6.

@@ -106,6 +106,7 @@
 
 mod derivative;
 mod derive;
+mod dimensions;
 mod document;
 mod elements;
 mod equations;

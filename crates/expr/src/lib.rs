@@ -80,6 +80,7 @@
 //! None: the crate has no optional parts.
 
 mod diff;
+mod dims;
 mod eval;
 mod latex;
 mod node;
@@ -95,6 +96,7 @@ mod vars;
 pub mod func;
 pub mod units;
 
+pub use dims::{Dim, DimensionError};
 pub use eval::{EvalError, Evaluator};
 pub use latex::{LatexExpr, latex_name};
 pub use node::{Arity, BinaryOp, Children, CmpOp, ExprId, Func, Node, TableId, canonical_bits};
