@@ -1,7 +1,9 @@
 //! The compiled right-hand side of the book's valve–cylinder–load system (Fig. 5.12d,
 //! `examples/valve_cylinder_load.hbm`), in one run: the Cranelift JIT, a hand-written Rust RHS
-//! of the same equations, and the reference interpreter (ns per evaluation); and the compile
-//! time from text to callable functions.
+//! of the same equations, and the reference interpreter (ns per evaluation); the compile
+//! time from text to callable functions; and one full simulation (group `full_simulation`:
+//! 0–0.5 s, rtol 1e-6, atol 1e-9, 501 output times, hydrobond's Dopri5 and Stiff on the JIT RHS
+//! and Jacobian). The same simulation against diffsol is in `bench-peers/diffsol`.
 //!
 //! The reduced model is
 //! `dXm_dot/dt = (A*Pa - Kf*Xm_dot)/Im`, `dPa/dt = (K*Xv*ssqrt(Ps - Pa) - A*Xm_dot)/Ca`
@@ -10,12 +12,13 @@
 //! The hand-written RHS is called through a function pointer and reads its parameters from a
 //! slice, as the compiled one does, so it is a fair baseline; both go through `black_box`.
 //!
-//! Run with `cargo bench --bench rhs`. Each RHS sample evaluates [`POINTS`] points (before,
+//! Run with `cargo bench --bench rhs` (`-- full_simulation` for that group alone). Each RHS sample evaluates [`POINTS`] points (before,
 //! during and after the ramp), so criterion's "elem/s" is evaluations per second.
 
 use codegen::{Backend, CompiledModel, ModelConfig};
 use criterion::{Criterion, Throughput, criterion_group};
 use expr::func;
+use std::cell::RefCell;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -138,6 +141,72 @@ fn compile_time(c: &mut Criterion) {
     group.finish();
 }
 
+/// The JIT-compiled model as the integrators see it: RHS and Jacobian with one workspace.
+struct JitRhs<'m> {
+    model: &'m CompiledModel,
+    p: &'m [f64],
+    ws: RefCell<codegen::Workspace>,
+}
+
+impl solve::Rhs for JitRhs<'_> {
+    fn n_states(&self) -> usize {
+        self.model.n_states()
+    }
+
+    #[inline]
+    fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), solve::RhsError> {
+        self.model
+            .rhs(t, x, self.p, dxdt, &mut self.ws.borrow_mut())
+            .map_err(|e| solve::RhsError::new(e.to_string()))
+    }
+
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), solve::RhsError>> {
+        let result = self
+            .model
+            .jacobian(t, x, self.p, jac, &mut self.ws.borrow_mut());
+        Some(result.map_err(|e| solve::RhsError::new(e.to_string())))
+    }
+
+    fn state_names(&self) -> Vec<String> {
+        self.model.state_names().to_vec()
+    }
+}
+
+/// One full simulation of the model: 0–0.5 s (the spool ramps over 10–60 ms; the 1.1 kHz
+/// hydraulic mode has decayed and the velocity settled by 0.5 s), rtol 1e-6, atol 1e-9, output
+/// every millisecond, from the model's initial state; ns per simulation.
+fn full_simulation(c: &mut Criterion) {
+    let model = state_model(MODEL);
+    let jit = compiled(&model, Backend::Jit);
+    let mut p = vec![0.0; jit.parameter_names().len()];
+    jit.prelude(jit.default_parameters(), &mut p, &mut jit.workspace())
+        .expect("lengths match");
+    let rhs = JitRhs {
+        model: &jit,
+        p: &p,
+        ws: RefCell::new(jit.workspace()),
+    };
+    let grid = solve::uniform_grid(0.0, 0.5, 501);
+    let config = solve::Config::with_tolerances(1e-6, 1e-9);
+    let x0 = jit.initial_state();
+    let mut group = c.benchmark_group("full_simulation");
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(3));
+    for (name, solver) in [
+        ("dopri5_jit", solve::Solver::Dopri5),
+        ("stiff_jit", solve::Solver::Stiff),
+    ] {
+        let traj = solve::solve(&rhs, x0, &grid, solver, &config).expect("the simulation runs");
+        let v_end = traj.final_state().expect("a final state")[0];
+        // The flow-limited steady velocity, A·v = K·Xv·sqrt(Ps − Kf·v/A) (≈ 0.069 m/s).
+        assert!((v_end - 0.0687).abs() < 1e-3, "{name}: v(0.5 s) = {v_end}");
+        group.bench_function(name, |bench| {
+            bench.iter(|| solve::solve(&rhs, black_box(x0), &grid, solver, &config))
+        });
+    }
+    group.finish();
+}
+
 /// Nanoseconds per evaluation of each RHS, measured interleaved (JIT, hand-written, interpreter,
 /// JIT, …) and taking each one's best of many short batches, so that load from other processes
 /// on a shared machine hits all three alike; printed with the ratios.
@@ -186,7 +255,7 @@ fn interleaved_ratios() {
     );
 }
 
-criterion_group!(benches, rhs, compile_time);
+criterion_group!(benches, rhs, compile_time, full_simulation);
 
 fn main() {
     benches();

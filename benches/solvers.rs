@@ -249,5 +249,8 @@ fn max_relative_error(traj: &Trajectory, reference: &Trajectory) -> f64 {
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    summary();
+    // `--profile-time` runs are for a profiler: keep them to the benchmark asked for.
+    if !std::env::args().any(|a| a == "--profile-time") {
+        summary();
+    }
 }

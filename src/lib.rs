@@ -23,10 +23,15 @@
 
 pub use algebra;
 pub use causality;
+pub use codegen;
 pub use expr;
 pub use graph;
 pub use model;
 pub use report;
+pub use solve;
+
+mod simulate;
+pub use simulate::{Column, SimulateError, Simulation, SimulationConfig, simulate};
 
 use std::path::Path;
 

@@ -40,6 +40,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Simulate: compile the state model (Cranelift JIT) and integrate it; write CSV and a plot.
+    Simulate(SimulateArgs),
     /// Draw the bond graph as Graphviz DOT and as SVG, with half-arrows and causal strokes.
     Draw {
         /// The model file (.hbm text, or its JSON equivalent).
@@ -51,6 +53,57 @@ enum Command {
         #[arg(long)]
         no_causality: bool,
     },
+}
+
+/// The options of `hydrobond simulate`.
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// The model file (.hbm text, or its JSON equivalent).
+    model: PathBuf,
+    /// The end time, with a unit or in seconds (`0.5`, `500 ms`).
+    #[arg(long = "t-end")]
+    t_end: String,
+    /// The integration method.
+    #[arg(long, value_enum, default_value_t = SolverChoice::Dopri5)]
+    solver: SolverChoice,
+    /// The fixed step of RK4, with a unit or in seconds (default: t_end/1000).
+    #[arg(long)]
+    dt: Option<String>,
+    /// Relative tolerance of the adaptive methods.
+    #[arg(long, default_value_t = 1e-6)]
+    rtol: f64,
+    /// Absolute tolerance of the adaptive methods, in the states' SI units.
+    #[arg(long, default_value_t = 1e-9)]
+    atol: f64,
+    /// Override a parameter: `name=value`, the value with a unit or in SI (`B=1035 MPa`).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    params: Vec<String>,
+    /// Number of output points from 0 to t_end.
+    #[arg(long, default_value_t = 501)]
+    points: usize,
+    /// Write the CSV here (without --out or --plot the CSV goes to stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write an SVG plot of the chosen variables here.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// The variables to plot, comma-separated (default: the states).
+    #[arg(long, value_delimiter = ',')]
+    plot_vars: Vec<String>,
+    /// Run the reference interpreter instead of the JIT.
+    #[arg(long)]
+    interpreter: bool,
+}
+
+/// The integration methods.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum SolverChoice {
+    /// Classical Runge–Kutta at a fixed step (the book's CSSL runs).
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4), the default for non-stiff models.
+    Dopri5,
+    /// Adaptive Rosenbrock (Rodas4) with the compiled Jacobian, for stiff models.
+    Stiff,
 }
 
 /// The forms `hydrobond equations` prints.
@@ -77,6 +130,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Check { model, json } => check(&model, json),
         Command::Equations { model, form, json } => equations(&model, form, json),
+        Command::Simulate(args) => simulate(&args),
         Command::Draw {
             model,
             out_dir,
@@ -144,12 +198,7 @@ fn check(path: &Path, json: bool) -> Result<(), Failure> {
 }
 
 fn equations(path: &Path, form: Form, json: bool) -> Result<(), Failure> {
-    let derived = hydrobond::derive_file(path).map_err(|error| match &error {
-        hydrobond::DeriveError::Load(hydrobond::LoadError::Io { .. }) => {
-            Failure::Io(error.to_string())
-        }
-        _ => Failure::Model(error.to_string()),
-    })?;
+    let derived = derive(path)?;
     if json {
         let text = serde_json::to_string_pretty(&derived.state.document())
             .map_err(|e| Failure::Io(format!("cannot serialise the state model: {e}")))?;
@@ -165,6 +214,163 @@ fn equations(path: &Path, form: Form, json: bool) -> Result<(), Failure> {
         ),
     };
     print(&text)
+}
+
+fn derive(path: &Path) -> Result<hydrobond::Derived, Failure> {
+    hydrobond::derive_file(path).map_err(|error| match &error {
+        hydrobond::DeriveError::Load(hydrobond::LoadError::Io { .. }) => {
+            Failure::Io(error.to_string())
+        }
+        _ => Failure::Model(error.to_string()),
+    })
+}
+
+/// A time given on the command line, with a unit or in seconds.
+fn seconds(option: &str, text: &str) -> Result<f64, Failure> {
+    let usage = |why: String| Failure::Io(format!("--{option} {text}: {why}"));
+    let q = hydrobond::expr::units::parse_quantity(text).map_err(|e| usage(e.to_string()))?;
+    let (value, dim) = q.si();
+    if !dim.is_dimensionless() && dim != hydrobond::expr::units::Dimension::TIME {
+        return Err(usage(format!("a time is needed, not {dim}")));
+    }
+    Ok(value)
+}
+
+/// `name=value` overrides, checked against the parameters' dimensions.
+fn overrides(
+    derived: &hydrobond::Derived,
+    params: &[String],
+) -> Result<std::collections::BTreeMap<String, f64>, Failure> {
+    let mut out = std::collections::BTreeMap::new();
+    for text in params {
+        let usage = |why: String| Failure::Io(format!("--param {text}: {why}"));
+        let (name, value) = text
+            .split_once('=')
+            .ok_or_else(|| usage("write NAME=VALUE, e.g. B=1035 MPa".into()))?;
+        let name = name.trim();
+        let q = hydrobond::expr::units::parse_quantity(value.trim())
+            .map_err(|e| usage(e.to_string()))?;
+        let (si, dim) = q.si();
+        let parameter = derived.equations.parameters.iter().find(|p| p.name == name);
+        if let Some(p) = parameter
+            && !q.unit_span.is_empty()
+            && dim != p.dimension
+        {
+            return Err(usage(format!(
+                "`{name}` is {}, but the value is {dim}",
+                p.dimension
+            )));
+        }
+        out.insert(name.to_string(), si);
+    }
+    Ok(out)
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
+    let derived = derive(&args.model)?;
+    let t_end = seconds("t-end", &args.t_end)?;
+    let solver = match args.solver {
+        SolverChoice::Rk4 => solve::Solver::Rk4 {
+            dt: match &args.dt {
+                Some(dt) => seconds("dt", dt)?,
+                None => t_end / 1000.0,
+            },
+        },
+        SolverChoice::Dopri5 => solve::Solver::Dopri5,
+        SolverChoice::Stiff => solve::Solver::Stiff,
+    };
+    let config = hydrobond::SimulationConfig {
+        t_end,
+        points: args.points,
+        solver,
+        solve: solve::Config {
+            rtol: solve::Tolerance::Scalar(args.rtol),
+            atol: solve::Tolerance::Scalar(args.atol),
+            ..solve::Config::default()
+        },
+        parameters: overrides(&derived, &args.params)?,
+        backend: if args.interpreter {
+            hydrobond::codegen::Backend::Interpreter
+        } else {
+            hydrobond::codegen::Backend::Jit
+        },
+    };
+    let sim = hydrobond::simulate(&derived, &config).map_err(|e| match e {
+        hydrobond::SimulateError::UnknownParameter { .. } | hydrobond::SimulateError::Config(_) => {
+            Failure::Io(e.to_string())
+        }
+        _ => Failure::Model(format!("{}: {e}", args.model.display())),
+    })?;
+    let csv = sim.to_csv();
+    if let Some(path) = &args.out {
+        write_file(path, &csv)?;
+    }
+    if let Some(path) = &args.plot {
+        write_file(path, &plot(&derived, &sim, &args.plot_vars, &args.model)?)?;
+    }
+    if args.out.is_none() && args.plot.is_none() {
+        return print(&csv);
+    }
+    let s = &sim.trajectory.stats;
+    print(&format!(
+        "simulated {} s: {} output rows, {} steps ({} rejected), {} RHS calls, {} events\n",
+        t_end,
+        sim.times.len(),
+        s.steps_accepted,
+        s.steps_rejected,
+        s.rhs_calls,
+        sim.trajectory.events.len()
+    ))
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text)
+        .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))?;
+    print(&format!("wrote {}\n", path.display()))
+}
+
+fn plot(
+    derived: &hydrobond::Derived,
+    sim: &hydrobond::Simulation,
+    vars: &[String],
+    model: &Path,
+) -> Result<String, Failure> {
+    let names: Vec<String> = if vars.is_empty() {
+        derived
+            .state
+            .states
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    } else {
+        vars.to_vec()
+    };
+    let mut data = Vec::new();
+    for name in &names {
+        let values = sim.column(name).ok_or_else(|| {
+            let known: Vec<&str> = sim.columns.iter().map(|c| c.name.as_str()).collect();
+            Failure::Io(format!(
+                "--plot-vars: no variable `{name}` (variables: {})",
+                known.join(", ")
+            ))
+        })?;
+        let unit = sim
+            .columns
+            .iter()
+            .find(|c| &c.name == name)
+            .map(|c| c.unit.clone())
+            .unwrap_or_default();
+        data.push((name.clone(), unit, values));
+    }
+    let series: Vec<report::Series<'_>> = data
+        .iter()
+        .map(|(name, unit, values)| report::Series { name, unit, values })
+        .collect();
+    let title = model
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    report::response_svg(&title, &sim.times, &series).map_err(|e| Failure::Io(e.to_string()))
 }
 
 fn draw(path: &Path, out_dir: &Path, no_causality: bool) -> Result<(), Failure> {

@@ -169,3 +169,65 @@ fn equations_of_a_conflicted_model_exit_one() {
         text(&out.stderr)
     );
 }
+
+#[test]
+fn simulate_writes_csv_and_plot() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli_simulate");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, svg) = (dir.join("v.csv"), dir.join("v.svg"));
+    let out = hydrobond(&[
+        "simulate",
+        "examples/valve_cylinder_load.hbm",
+        "--t-end",
+        "100 ms",
+        "--param",
+        "B=1035 MPa",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--plot-vars",
+        "Pa,Xm_dot",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let table = std::fs::read_to_string(&csv).unwrap();
+    assert!(table.starts_with("t [s],SP [Pa],"), "{}", &table[..80]);
+    assert_eq!(table.lines().count(), 502);
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.contains("Pa [Pa]") && plot.contains("Xm_dot [m·s^-1]"));
+}
+
+#[test]
+fn simulate_rejects_bad_options_with_exit_two() {
+    let wrong_unit = hydrobond(&[
+        "simulate",
+        "examples/valve_cylinder_load.hbm",
+        "--t-end",
+        "0.1",
+        "--param",
+        "B=3 mm",
+    ]);
+    assert_eq!(wrong_unit.status.code(), Some(2));
+    assert!(
+        text(&wrong_unit.stderr).contains("`B` is Pa"),
+        "{}",
+        text(&wrong_unit.stderr)
+    );
+    let not_a_time = hydrobond(&[
+        "simulate",
+        "examples/valve_cylinder_load.hbm",
+        "--t-end",
+        "3 m",
+    ]);
+    assert_eq!(not_a_time.status.code(), Some(2));
+    let unknown = hydrobond(&[
+        "simulate",
+        "examples/valve_cylinder_load.hbm",
+        "--t-end",
+        "0.1",
+        "--param",
+        "Q=1",
+    ]);
+    assert_eq!(unknown.status.code(), Some(2));
+    assert!(text(&unknown.stderr).contains("no parameter `Q`"));
+}

@@ -30,6 +30,9 @@ pub struct StateModelDocument {
     pub algebraic_loops: Vec<String>,
     /// What was done about storage in derivative causality, in model terms.
     pub eliminations: Vec<String>,
+    /// Zero-crossing functions where a law switches: `{ "name": origin law, "value": g }`.
+    #[serde(default)]
+    pub events: Vec<NamedExpression>,
 }
 
 /// One state.
@@ -195,6 +198,14 @@ impl StateModel {
                 .collect(),
             algebraic_loops: self.algebraic_loops.clone(),
             eliminations: self.eliminations.clone(),
+            events: self
+                .events
+                .iter()
+                .map(|e| NamedExpression {
+                    name: e.origin.clone(),
+                    value: text(pool, e.value),
+                })
+                .collect(),
         }
     }
 }

@@ -111,6 +111,7 @@ mod document;
 mod elements;
 mod equations;
 mod error;
+mod events;
 mod jacobian;
 mod latex;
 mod loops;
@@ -134,6 +135,7 @@ pub use error::AlgebraError;
 pub use reduce::{reduce, reduce_with};
 pub use state_model::{
     ImplicitBlock, Output, ReduceConfig, SparseMatrix, State, StateKind, StateModel,
+    SwitchingFunction,
 };
 pub use variables::{Variable, VariableId, VariableKind};
 

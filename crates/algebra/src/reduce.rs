@@ -427,6 +427,14 @@ impl<'s> Reducer<'s> {
             })
             .collect();
         let states = self.states()?;
+        let mut event_roots: Vec<ExprId> = rhs.to_vec();
+        event_roots.extend(
+            self.implicit
+                .iter()
+                .flat_map(|b| b.residuals.iter().copied()),
+        );
+        event_roots.extend(self.set.inputs.iter().map(|d| d.value));
+        let events = crate::events::switching_functions(&mut self.pool, &event_roots);
         Ok(StateModel {
             prelude: sorted_prelude(&self.pool, &self.set.prelude)?,
             pool: self.pool,
@@ -441,6 +449,7 @@ impl<'s> Reducer<'s> {
             execution_order: self.execution_order,
             algebraic_loops: self.algebraic_loops,
             eliminations: self.eliminations,
+            events,
         })
     }
 

@@ -119,6 +119,16 @@ pub struct ImplicitBlock {
     pub elements: Vec<String>,
 }
 
+/// A zero-crossing function of the model: a law switches branch (or kinks) where `value`
+/// crosses zero, so the solver locates that time as an event instead of stepping over it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SwitchingFunction {
+    /// The function, an expression of `t`, the states, inputs, parameters and implicit unknowns.
+    pub value: ExprId,
+    /// The law it comes from, printed (`if(Pp > Pset, (Pp - Pset)/Rr, 0)`).
+    pub origin: String,
+}
+
 /// Options of [`crate::reduce_with`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReduceConfig {
@@ -167,6 +177,9 @@ pub struct StateModel {
     pub algebraic_loops: Vec<String>,
     /// What was done about storage in derivative causality, in model terms.
     pub eliminations: Vec<String>,
+    /// Where the laws switch: zero-crossing functions for event location.
+    #[serde(default)]
+    pub events: Vec<SwitchingFunction>,
 }
 
 impl StateModel {
@@ -220,6 +233,14 @@ impl std::fmt::Display for StateModel {
         }
         for line in self.algebraic_loops.iter().chain(&self.eliminations) {
             writeln!(f, "note: {line}")?;
+        }
+        for event in &self.events {
+            writeln!(
+                f,
+                "event: {} = 0 (from `{}`)",
+                pool.display(event.value),
+                event.origin
+            )?;
         }
         Ok(())
     }

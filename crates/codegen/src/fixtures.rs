@@ -130,6 +130,7 @@ pub(crate) fn state_model(spec: &Spec<'_>) -> StateModel {
         execution_order: Vec::new(),
         algebraic_loops: Vec::new(),
         eliminations: Vec::new(),
+        events: Vec::new(),
     }
 }
 

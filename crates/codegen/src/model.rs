@@ -69,6 +69,7 @@ impl ModelConfig {
 /// #     execution_order: Vec::new(),
 /// #     algebraic_loops: Vec::new(),
 /// #     eliminations: Vec::new(),
+/// #     events: Vec::new(),
 /// #     pool,
 /// # };
 /// let compiled = CompiledModel::new(&model, &ModelConfig::default())?;
@@ -97,6 +98,8 @@ pub struct CompiledModel {
     rhs: FunctionId,
     outputs: FunctionId,
     jacobian: FunctionId,
+    events: FunctionId,
+    event_origins: Vec<String>,
     direct_pattern: Vec<(u32, u32)>,
     jacobian_pattern: Vec<(u32, u32)>,
     blocks: Vec<Block>,
@@ -184,6 +187,8 @@ impl CompiledModel {
         let rhs = builder.add("rhs", &indexed(&model.rhs), &names.layout)?;
         let outputs = builder.add("outputs", &indexed(&output_roots), &names.layout)?;
         let jacobian = builder.add("jacobian", &indexed(&model.jacobian.values), &names.layout)?;
+        let event_roots: Vec<ExprId> = model.events.iter().map(|e| e.value).collect();
+        let events = builder.add("events", &indexed(&event_roots), &names.layout)?;
         let blocks = names.blocks(&mut builder)?;
         let sensitivity = match sensitivity_roots {
             Some((roots, patterns)) => {
@@ -214,6 +219,8 @@ impl CompiledModel {
             rhs,
             outputs,
             jacobian,
+            events,
+            event_origins: model.events.iter().map(|e| e.origin.clone()).collect(),
             direct_pattern: model.jacobian.pattern.clone(),
             jacobian_pattern,
             blocks,
@@ -392,6 +399,39 @@ impl CompiledModel {
             z: &ws.z,
         };
         self.program.eval(self.rhs, args, dxdt, &mut ws.scratch)
+    }
+
+    /// Number of switching (zero-crossing) functions: where the model's laws switch branch.
+    pub fn n_events(&self) -> usize {
+        self.event_origins.len()
+    }
+
+    /// The law each switching function comes from, printed, in order.
+    pub fn event_origins(&self) -> &[String] {
+        &self.event_origins
+    }
+
+    /// The switching functions `g(t, x)` (length [`n_events`](Self::n_events)); a law switches
+    /// where one crosses zero. The implicit unknowns are those last solved in `ws`.
+    pub fn events(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        g: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program.eval(self.events, args, g, &mut ws.scratch)
     }
 
     /// The requested outputs at `(t, x)`, in the order of [`output_names`](Self::output_names).

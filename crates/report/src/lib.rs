@@ -71,9 +71,12 @@
 mod dot;
 mod geometry;
 mod layout;
+mod plot;
 mod svg;
 mod text;
 mod topology;
+
+pub use plot::{PlotError, Series, response_svg};
 
 #[cfg(test)]
 mod fixtures;

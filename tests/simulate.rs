@@ -1,0 +1,163 @@
+//! End-to-end: the book's valve–cylinder–load system (Fig. 5.12d) from its model file, with a
+//! ramp of spool displacement, simulated through the JIT and checked against hand calculation.
+
+use hydrobond::codegen::Backend;
+use hydrobond::{SimulationConfig, simulate};
+use std::path::PathBuf;
+
+fn valve_cylinder() -> hydrobond::Derived {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/valve_cylinder_load.hbm");
+    hydrobond::derive_file(&path).expect("the example derives")
+}
+
+/// The steady state of Fig. 5.12d, by hand: the load is friction only, so at rest
+/// `A·Pa = Kf·v` (no net force) and `Qs = A·v` (no net flow into Ca), with
+/// `Qs = K·Xv·√(SP − Pa)`. Eliminating Pa: `(A/(K·Xv))²·v² + (Kf/A)·v − SP = 0`.
+fn hand_steady_velocity() -> (f64, f64) {
+    let (sp, k, xv, a, kf): (f64, f64, f64, f64, f64) = (14e6, 10.5e-6, 2e-3, 1.14e-3, 1570.0);
+    let c = k * xv;
+    let qa = (a / c).powi(2);
+    let qb = kf / a;
+    let v = (-qb + (qb * qb + 4.0 * qa * sp).sqrt()) / (2.0 * qa);
+    (v, kf * v / a)
+}
+
+#[test]
+fn piston_velocity_settles_to_the_flow_limited_value() {
+    let derived = valve_cylinder();
+    let sim = simulate(
+        &derived,
+        &SimulationConfig {
+            t_end: 1.0,
+            points: 1001,
+            ..SimulationConfig::default()
+        },
+    )
+    .expect("simulates");
+    let v = sim.column("Xm_dot").expect("velocity column");
+    let pa = sim.column("Pa").expect("pressure column");
+    let (v_hand, pa_hand) = hand_steady_velocity();
+    // The flow-limited velocity K·Xv·√SP/A is the upper bound the friction load approaches.
+    let v_limit = 10.5e-6 * 2e-3 * 14e6_f64.sqrt() / 1.14e-3;
+    let v_end = v[v.len() - 1];
+    assert!(
+        (v_end - v_hand).abs() < 1e-4 * v_hand,
+        "v = {v_end}, by hand {v_hand}"
+    );
+    assert!(
+        v_hand < v_limit && v_hand > 0.99 * v_limit,
+        "{v_hand} vs {v_limit}"
+    );
+    let pa_end = pa[pa.len() - 1];
+    assert!(
+        (pa_end - pa_hand).abs() < 1e-3 * pa_hand,
+        "Pa = {pa_end}, by hand {pa_hand}"
+    );
+    // Nothing moves before the spool opens at 10 ms; the pressure rises once it does.
+    let i_before = sim.times.iter().position(|&t| t >= 0.009).unwrap();
+    assert_eq!(v[i_before], 0.0);
+    let peak = pa.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        peak > 2.0 * pa_hand,
+        "a pressure overshoot as the load accelerates: {peak}"
+    );
+    // The spool ramp's two corners are located as events.
+    let times: Vec<f64> = sim.trajectory.events.iter().map(|e| e.time).collect();
+    assert_eq!(times.len(), 2, "{times:?}");
+    assert!(
+        (times[0] - 0.010).abs() < 1e-9 && (times[1] - 0.060).abs() < 1e-9,
+        "{times:?}"
+    );
+}
+
+#[test]
+fn jit_interpreter_and_stiff_solver_agree() {
+    let derived = valve_cylinder();
+    let run = |backend, solver| {
+        let config = SimulationConfig {
+            t_end: 0.2,
+            points: 201,
+            backend,
+            solver,
+            solve: hydrobond::solve::Config {
+                rtol: hydrobond::solve::Tolerance::Scalar(1e-8),
+                atol: hydrobond::solve::Tolerance::Scalar(1e-12),
+                ..Default::default()
+            },
+            ..SimulationConfig::default()
+        };
+        simulate(&derived, &config).expect("simulates")
+    };
+    let jit = run(Backend::Jit, hydrobond::solve::Solver::Dopri5);
+    let interp = run(Backend::Interpreter, hydrobond::solve::Solver::Dopri5);
+    // The interpreter is bit-identical to the JIT, so the whole run is.
+    assert_eq!(jit.rows, interp.rows);
+    let stiff = run(Backend::Jit, hydrobond::solve::Solver::Stiff);
+    let (a, b) = (
+        jit.column("Xm_dot").unwrap(),
+        stiff.column("Xm_dot").unwrap(),
+    );
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-5 * 0.07,
+        "Dopri5 and Rodas4 differ by {worst} m/s"
+    );
+}
+
+#[test]
+fn parameters_change_without_recompiling_the_model_text() {
+    let derived = valve_cylinder();
+    let run = |b: f64| {
+        let mut config = SimulationConfig {
+            t_end: 0.05,
+            points: 51,
+            ..SimulationConfig::default()
+        };
+        config.parameters.insert("B".into(), b);
+        simulate(&derived, &config).expect("simulates")
+    };
+    // The book sweeps the bulk modulus: a softer oil rises more slowly.
+    let stiff_oil = run(1380e6).column("Pa").unwrap();
+    let soft_oil = run(518e6).column("Pa").unwrap();
+    let i = 20; // 20 ms: 10 ms after the spool starts opening
+    assert!(
+        soft_oil[i] < stiff_oil[i],
+        "{} vs {}",
+        soft_oil[i],
+        stiff_oil[i]
+    );
+    let mut config = SimulationConfig::default();
+    config.parameters.insert("Bx".into(), 1.0);
+    let err = simulate(&derived, &config).unwrap_err().to_string();
+    assert!(err.starts_with("no parameter `Bx` in the model"), "{err}");
+}
+
+#[test]
+fn csv_header_names_each_column_with_its_unit() {
+    let derived = valve_cylinder();
+    let sim = simulate(
+        &derived,
+        &SimulationConfig {
+            t_end: 0.01,
+            points: 3,
+            ..SimulationConfig::default()
+        },
+    )
+    .unwrap();
+    let csv = sim.to_csv();
+    let header = csv.lines().next().unwrap();
+    for part in [
+        "t [s]",
+        "Pa [Pa]",
+        "Qs [m^3·s^-1]",
+        "Fa [N]",
+        "Xm_dot [m·s^-1]",
+    ] {
+        assert!(header.contains(part), "{header}");
+    }
+    assert_eq!(csv.lines().count(), 4);
+}
