@@ -8,7 +8,7 @@
 
 use crate::error::Failure;
 use crate::rhs::Rhs;
-use crate::stepper::{Ctx, Stepper, approx_exp2, approx_log2};
+use crate::stepper::{Ctx, Stepper};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -51,8 +51,8 @@ const D7: f64 = 69997945.0 / 29380423.0;
 const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const SAFE: f64 = 0.9;
-/// `log2(1e-4)`: the smallest `facold`, and `facold^−β` for the first step (`facold = 1e-4`).
-const LOG2_FACOLD_MIN: f64 = -13.287_712_379_549_449;
+/// `ln(1e-4)`: the smallest `facold`, and `facold^−β` for the first step (`facold = 1e-4`).
+const LN_FACOLD_MIN: f64 = -9.210_340_371_976_182;
 const FACOLD0_POW: f64 = 1.445_439_770_745_927_4;
 /// `1/fac1` and `1/fac2`: the step may shrink to 0.2·h and grow to 10·h.
 const FACC1: f64 = 1.0 / 0.2;
@@ -218,14 +218,14 @@ impl Stepper for Dopri5 {
                 }
                 Err(f) => return Err(f),
             };
-            // err^EXPO1 and facold^−BETA through one (approximate) logarithm per attempt: two
-            // exact `powf` cost more than the rest of the controller.
-            let log2_err = approx_log2(err);
-            let fac11 = approx_exp2(EXPO1 * log2_err);
+            // err^EXPO1 and facold^−BETA through one logarithm per attempt (two `powf` cost
+            // more than the rest of the controller).
+            let ln_err = err.ln();
+            let fac11 = (EXPO1 * ln_err).exp();
             if err <= 1.0 {
                 let fac = (fac11 * self.facold_pow / SAFE).clamp(FACC2, FACC1);
                 let mut h_new = h / fac;
-                self.facold_pow = approx_exp2(-BETA * log2_err.max(LOG2_FACOLD_MIN));
+                self.facold_pow = (-BETA * ln_err.max(LN_FACOLD_MIN)).exp();
                 if self.rejected {
                     h_new = h_new.min(h);
                 }
@@ -295,7 +295,7 @@ mod tests {
 
     #[test]
     fn controller_constants() {
-        assert!((LOG2_FACOLD_MIN - 1e-4f64.log2()).abs() < 1e-14);
+        assert!((LN_FACOLD_MIN - 1e-4f64.ln()).abs() < 1e-15);
         assert!((FACOLD0_POW - 1e-4f64.powf(-BETA)).abs() < 1e-15);
     }
 }

@@ -153,47 +153,6 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     }
 }
 
-/// `2^y` and `log2(x)` to about 1e-5 relative, for step-size controllers: a step-size factor
-/// needs no more, and libm's `ln`/`exp` pair cost a tenth of a small model's Dormand–Prince step.
-/// `x` is clamped to `[1e-300, 1e300]` (0 gives a tiny result, ∞ a huge one, NaN a huge one).
-#[inline]
-pub(crate) fn approx_log2(x: f64) -> f64 {
-    let x = if x.is_nan() {
-        1e300
-    } else {
-        x.clamp(1e-300, 1e300)
-    };
-    let bits = x.to_bits();
-    let exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    // The mantissa m in [1, 2), folded to [√½, √2) so the series below converges fast.
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let mut e = exponent as f64;
-    if m > std::f64::consts::SQRT_2 {
-        m *= 0.5;
-        e += 1.0;
-    }
-    // ln m = 2·atanh(s) = 2(s + s³/3 + s⁵/5 + s⁷/7), s = (m − 1)/(m + 1), |s| ≤ 0.172.
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    let ln_m = 2.0 * s * (1.0 + s2 * (1.0 / 3.0 + s2 * (0.2 + s2 / 7.0)));
-    e + ln_m * std::f64::consts::LOG2_E
-}
-
-/// `2^y` to about 1e-7 relative for `y` in `[−1000, 1000]` (clamped outside).
-#[inline]
-pub(crate) fn approx_exp2(y: f64) -> f64 {
-    let y = y.clamp(-1000.0, 1000.0);
-    let k = y.floor();
-    let f = (y - k) * std::f64::consts::LN_2; // in [0, ln 2)
-    // e^f by its Taylor series to f⁷/7! (error < 2e-7 at f = ln 2).
-    let p = 1.0
-        + f * (1.0
-            + f * (0.5
-                + f * (1.0 / 6.0
-                    + f * (1.0 / 24.0 + f * (1.0 / 120.0 + f * (1.0 / 720.0 + f / 5040.0))))));
-    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
-}
-
 /// One integrator, driven step by step by the driver, which owns the output grid and the events.
 ///
 /// The stepper keeps the last accepted point `(t, x)` and the one before, `(t_prev, x_prev)`;
@@ -225,28 +184,4 @@ pub(crate) trait Stepper {
     /// Discards the last accepted step: back to `(t_prev, x_prev)`, ready to step again (the
     /// driver does this to land a step on an event instead of stepping across it).
     fn rollback(&mut self);
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn approximate_powers_are_close_enough_for_step_control() {
-        for k in -300..=300 {
-            let x = 10f64.powf(f64::from(k) * 0.04) * 1.37;
-            for p in [0.17, -0.04, 0.25, -0.2] {
-                let exact = x.powf(p);
-                let approx = approx_exp2(p * approx_log2(x));
-                assert!(
-                    (approx / exact - 1.0).abs() < 1e-5,
-                    "{x}^{p}: {approx} vs {exact}"
-                );
-            }
-        }
-        assert!(approx_exp2(0.17 * approx_log2(0.0)) < 1e-50);
-        assert!(approx_exp2(0.17 * approx_log2(f64::INFINITY)) > 1e50);
-        assert!(approx_exp2(0.17 * approx_log2(f64::NAN)) > 1e50);
-        assert_eq!(approx_exp2(3.0), 8.0);
-    }
 }

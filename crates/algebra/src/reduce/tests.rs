@@ -557,6 +557,8 @@ fn printed_state_models() {
     insta::assert_snapshot!(m.to_string(), @r"
     dXm_dot/dt = (A*Pa - Kf*Xm_dot)/Im
     dPa/dt = (K*xv*ssqrt(SP - Pa) - A*Xm_dot)/Ca
+    event: t = 0 (from `ramp(t, 0, 0.05, 0, 0.002)`)
+    event: t - 0.05 = 0 (from `ramp(t, 0, 0.05, 0, 0.002)`)
     ");
     let m = model(&fixtures::induction_motor());
     insta::assert_snapshot!(m.to_string(), @r"
