@@ -161,3 +161,44 @@ fn csv_header_names_each_column_with_its_unit() {
     }
     assert_eq!(csv.lines().count(), 4);
 }
+
+/// The relief valve of `examples/relief_valve.hbm` cracks at `Cp·Pc/Qp` = 0.5 s: the law's
+/// `if(P > Pc, …)` is a switching function, located as an event to 1e-9 s by every method.
+#[test]
+fn relief_valve_cracks_at_the_analytic_time() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/relief_valve.hbm");
+    let derived = hydrobond::derive_file(&path).expect("derives");
+    let crack = 2.5e-12 * 20e6 / 1e-4;
+    for solver in [
+        hydrobond::solve::Solver::Dopri5,
+        hydrobond::solve::Solver::Stiff,
+        hydrobond::solve::Solver::Rk4 { dt: 1e-3 },
+    ] {
+        let sim = simulate(
+            &derived,
+            &SimulationConfig {
+                t_end: 1.0,
+                points: 101,
+                solver,
+                ..SimulationConfig::default()
+            },
+        )
+        .expect("simulates");
+        let events = &sim.trajectory.events;
+        assert_eq!(events.len(), 1, "{solver:?}: {events:?}");
+        assert!(
+            (events[0].time - crack).abs() < 1e-9,
+            "{solver:?}: cracked at {} s, analytic {crack} s",
+            events[0].time
+        );
+        assert_eq!(sim.event_origins[events[0].index], "P > Pc");
+        // Above cracking the valve passes the pump flow: P settles at Pc + Rr·Qp.
+        let p = sim.column("P").unwrap();
+        let settled = 20e6 + 1e10 * 1e-4;
+        assert!(
+            (p[100] - settled).abs() < 1e-3 * settled,
+            "{solver:?}: {}",
+            p[100]
+        );
+    }
+}
