@@ -5,7 +5,9 @@
 //! start. For each function that changed sign in its declared [`Direction`] the crossing is
 //! bracketed with the step's dense output and narrowed by the Illinois variant of regula falsi
 //! until the bracket is shorter than the event time tolerance. The earliest crossing wins; other
-//! functions that have already crossed at that time are reported at the same time.
+//! functions that have already crossed at that time are reported at the same time. Unless the
+//! crossing is at the step's end already, the driver then retakes the step to end there and looks
+//! again (see `driver.rs`), because the stages past the switch saw the other branch of the model.
 //!
 //! The reported time is the bracket's far end, so the state recorded and restarted from lies on
 //! the new side of the switching surface: a right-hand side that picks its branch from the state

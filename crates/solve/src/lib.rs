@@ -41,8 +41,10 @@
 //!
 //! An [`Rhs`] may declare zero-crossing functions ([`Rhs::events`]) with a [`Direction`] and an
 //! [`EventAction`]. Crossings are located with the dense output to `event_rtol` (relative to the
-//! span, default `1e-12`); then the solve stops ([`StopReason::Event`]) or restarts cleanly on the
-//! new side of the switch. Every event is recorded in [`Trajectory::events`].
+//! span, default `1e-12`); a step that crossed is retaken to end at the crossing, so stages on the
+//! far side of the switch do not spoil the location. Then the solve stops
+//! ([`StopReason::Event`]) or restarts cleanly on the new side of the switch (fresh first stage,
+//! fresh step size). Every event is recorded in [`Trajectory::events`].
 //!
 //! # Failures
 //!
