@@ -9,9 +9,9 @@
 //!
 //! `Xv` ramps from 0 to 2 mm between 10 ms and 60 ms. One simulation is 1 s at rtol 1e-6
 //! (atol 1e-9, SI units) with 1 001 output times. Criterion times the RHS alone, then each
-//! method's full simulation; a summary after the Criterion output gives the steps, RHS calls,
-//! the solver's own time per RHS call (total minus RHS time, over calls) and the accuracy
-//! against a tight-tolerance reference.
+//! method's full simulation; a summary after the Criterion output (fastest of 11–15 batches, for
+//! both scalar and per-state atol) gives the steps, RHS calls, the solver's own time per RHS call
+//! (total minus RHS time, over calls) and the accuracy against an rtol 1e-12 reference.
 //!
 //! Run: `cargo bench --bench solvers`.
 

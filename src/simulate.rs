@@ -91,6 +91,21 @@ struct ModelRhs<'m> {
     model: &'m CompiledModel,
     parameters: Vec<f64>,
     workspace: RefCell<Workspace>,
+    autonomous: bool,
+}
+
+/// Whether the state model's right-hand side reads time: through `t` itself or an input.
+fn is_autonomous(state: &algebra::StateModel) -> bool {
+    let mut roots: Vec<expr::ExprId> = state.rhs.clone();
+    roots.extend(
+        state
+            .implicit
+            .iter()
+            .flat_map(|b| b.residuals.iter().copied()),
+    );
+    let inputs: Vec<&str> = state.inputs.iter().map(|d| d.name.as_str()).collect();
+    let reads = state.pool.free_vars_all(&roots);
+    !reads.contains("t") && !inputs.iter().any(|name| reads.contains(*name))
 }
 
 fn rhs_error(e: codegen::CodegenError) -> RhsError {
@@ -116,6 +131,10 @@ impl Rhs for ModelRhs<'_> {
                 .jacobian(t, x, &self.parameters, jac, &mut ws)
                 .map_err(rhs_error),
         )
+    }
+
+    fn is_autonomous(&self) -> bool {
+        self.autonomous
     }
 
     fn n_events(&self) -> usize {
@@ -158,6 +177,7 @@ pub fn simulate(derived: &Derived, config: &SimulationConfig) -> Result<Simulati
         model: &model,
         parameters,
         workspace: RefCell::new(model.workspace()),
+        autonomous: is_autonomous(&derived.state),
     };
     let grid = solve::uniform_grid(0.0, config.t_end, config.points);
     let trajectory = solve::solve(
