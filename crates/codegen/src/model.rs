@@ -388,6 +388,20 @@ impl CompiledModel {
         dxdt: &mut [f64],
         ws: &mut Workspace,
     ) -> Result<(), CodegenError> {
+        self.eval_after_blocks(self.rhs, t, x, p_all, dxdt, ws)
+    }
+
+    /// Solve the implicit blocks at `(t, x)`, then evaluate `function` into `out`.
+    #[inline]
+    fn eval_after_blocks(
+        &self,
+        function: FunctionId,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        out: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
         self.check(ws)?;
         if !self.blocks.is_empty() {
             self.solve_implicit(t, x, p_all, ws)?;
@@ -398,7 +412,7 @@ impl CompiledModel {
             p: p_all,
             z: &ws.z,
         };
-        self.program.eval(self.rhs, args, dxdt, &mut ws.scratch)
+        self.program.eval(function, args, out, &mut ws.scratch)
     }
 
     /// Number of switching (zero-crossing) functions: where the model's laws switch branch.
@@ -421,17 +435,7 @@ impl CompiledModel {
         g: &mut [f64],
         ws: &mut Workspace,
     ) -> Result<(), CodegenError> {
-        self.check(ws)?;
-        if !self.blocks.is_empty() {
-            self.solve_implicit(t, x, p_all, ws)?;
-        }
-        let args = Args {
-            t,
-            x,
-            p: p_all,
-            z: &ws.z,
-        };
-        self.program.eval(self.events, args, g, &mut ws.scratch)
+        self.eval_after_blocks(self.events, t, x, p_all, g, ws)
     }
 
     /// The requested outputs at `(t, x)`, in the order of [`output_names`](Self::output_names).
@@ -443,17 +447,7 @@ impl CompiledModel {
         y: &mut [f64],
         ws: &mut Workspace,
     ) -> Result<(), CodegenError> {
-        self.check(ws)?;
-        if !self.blocks.is_empty() {
-            self.solve_implicit(t, x, p_all, ws)?;
-        }
-        let args = Args {
-            t,
-            x,
-            p: p_all,
-            z: &ws.z,
-        };
-        self.program.eval(self.outputs, args, y, &mut ws.scratch)
+        self.eval_after_blocks(self.outputs, t, x, p_all, y, ws)
     }
 
     /// The dense Jacobian `∂f/∂x` (row-major, `n_states²` entries). With implicit blocks it is

@@ -89,7 +89,7 @@ mod pool;
 mod print;
 mod rust;
 mod simplify;
-mod suggest;
+pub mod suggest;
 mod table;
 mod vars;
 

@@ -1,7 +1,8 @@
-//! "Did you mean …?" suggestions by edit distance.
+//! "Did you mean …?" suggestions by edit distance, shared by every crate that names things
+//! back to the user (units, functions, model names).
 
 /// The Levenshtein distance between `a` and `b`, counted in chars.
-pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
+pub fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut prev: Vec<usize> = (0..=b.len()).collect();
     let mut cur = vec![0; b.len() + 1];
@@ -21,10 +22,7 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 /// If some candidates differ from `word` only in case, those with the fewest case differences
 /// are given; otherwise those within an edit distance of 1 (words of up to three chars) or 2,
 /// closest first, ties in candidate order.
-pub(crate) fn suggest<'a>(
-    word: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Vec<String> {
+pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Vec<String> {
     let limit = if word.chars().count() <= 3 { 1 } else { 2 };
     let mut by_case: Vec<(usize, usize, &str)> = Vec::new();
     let mut by_edit: Vec<(usize, usize, &str)> = Vec::new();
@@ -60,7 +58,7 @@ pub(crate) fn suggest<'a>(
 }
 
 /// Format suggestions as `; did you mean `a` or `b`?`, or nothing.
-pub(crate) fn did_you_mean(suggestions: &[String]) -> String {
+pub fn did_you_mean(suggestions: &[String]) -> String {
     match suggestions {
         [] => String::new(),
         [one] => format!("; did you mean `{one}`?"),

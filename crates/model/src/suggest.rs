@@ -1,20 +1,6 @@
-//! "Did you mean …?" by edit distance, for names in diagnostics.
+//! "Did you mean …?" by edit distance, for names in diagnostics (the distance is expr's).
 
-/// The Levenshtein distance between `a` and `b`, in chars.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    let mut cur = vec![0; b.len() + 1];
-    for (i, ca) in a.chars().enumerate() {
-        cur[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let substitute = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = substitute.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    prev[b.len()]
-}
+use expr::suggest::edit_distance;
 
 /// The candidate closest to `word`: a case-insensitive match first, else the smallest edit
 /// distance within 1 (short words) or 2; ties go to the earlier candidate.
