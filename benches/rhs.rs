@@ -12,8 +12,9 @@
 //! The hand-written RHS is called through a function pointer and reads its parameters from a
 //! slice, as the compiled one does, so it is a fair baseline; both go through `black_box`.
 //!
-//! Run with `cargo bench --bench rhs` (`-- full_simulation` for that group alone). Each RHS sample evaluates [`POINTS`] points (before,
-//! during and after the ramp), so criterion's "elem/s" is evaluations per second.
+//! Run with `cargo bench --bench rhs` (`-- full_simulation` for that group alone). Each RHS
+//! sample evaluates [`POINTS`] points (before, during and after the ramp), so criterion's
+//! "elem/s" is evaluations per second.
 
 use codegen::{Backend, CompiledModel, ModelConfig};
 use criterion::{Criterion, Throughput, criterion_group};

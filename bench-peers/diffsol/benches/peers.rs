@@ -59,8 +59,10 @@ fn interleaved_best(rounds: usize, reps: u32, fs: &mut [&mut dyn FnMut()]) -> Ve
     best
 }
 
-/// ns per RHS evaluation of `eq` (throughput, at points along a typical trajectory).
-fn rhs_ns<E: Equations>(setup: &Setup, eq: &E, reference: &Run) -> f64 {
+/// ns per RHS evaluation of `eq` at points along the trajectory: `(throughput, latency)`, the
+/// latter with each call's input depending on the previous call's output, as in an integrator's
+/// stages.
+fn rhs_ns<E: Equations>(setup: &Setup, eq: &E, reference: &Run) -> (f64, f64) {
     let points: Vec<(f64, [f64; 2])> = setup
         .grid
         .iter()
@@ -68,13 +70,28 @@ fn rhs_ns<E: Equations>(setup: &Setup, eq: &E, reference: &Run) -> f64 {
         .map(|(t, x)| (*t, [x[0], x[1]]))
         .collect();
     let mut dx = [0.0; 2];
-    let best = interleaved_best(50, 20, &mut [&mut || {
-        for (t, x) in black_box(&points) {
-            eq.rhs(*t, x, &setup.p, &mut dx);
-            black_box(&dx);
-        }
-    }]);
-    best[0].as_secs_f64() * 1e9 / points.len() as f64
+    let mut dy = [0.0; 2];
+    let best = interleaved_best(
+        50,
+        20,
+        &mut [
+            &mut || {
+                for (t, x) in black_box(&points) {
+                    eq.rhs(*t, x, &setup.p, &mut dx);
+                    black_box(&dx);
+                }
+            },
+            &mut || {
+                for (t, x) in black_box(&points) {
+                    let y = [x[0] + 1e-300 * dy[0], x[1] + 1e-300 * dy[1]];
+                    eq.rhs(*t, &y, &setup.p, &mut dy);
+                }
+                black_box(&dy);
+            },
+        ],
+    );
+    let per = |d: Duration| d.as_secs_f64() * 1e9 / points.len() as f64;
+    (per(best[0]), per(best[1]))
 }
 
 struct Row {
@@ -87,15 +104,27 @@ struct Row {
 
 fn table(rows: &[Row], rhs_ns: f64) {
     println!(
-        "  {:<30} {:>10} {:>6} {:>5} {:>7} {:>5} {:>10} {:>9} {:>9} {:>9} {:>9}",
-        "method", "time/sim", "steps", "rej", "RHS", "jac", "own ns/RHS", "max v", "max Pa", "final v",
+        "  {:<32} {:>10} {:>6} {:>5} {:>7} {:>5} {:>10} {:>8} {:>8} {:>5} {:>8} {:>8} {:>8} {:>8}",
+        "method",
+        "time/sim",
+        "steps",
+        "rej",
+        "RHS",
+        "jac",
+        "own ns/RHS",
+        "max v",
+        "max Pa",
+        "at ms",
+        "late v",
+        "late Pa",
+        "final v",
         "final Pa"
     );
     for r in rows {
-        let own = (r.time.as_secs_f64() * 1e9 - r.run.rhs_calls as f64 * rhs_ns)
-            / r.run.rhs_calls as f64;
+        let own =
+            (r.time.as_secs_f64() * 1e9 - r.run.rhs_calls as f64 * rhs_ns) / r.run.rhs_calls as f64;
         println!(
-            "  {:<30} {:>7.1} µs {:>6} {:>5} {:>7} {:>5} {:>10.1} {:>9.1e} {:>9.1e} {:>9.1e} {:>9.1e}",
+            "  {:<32} {:>7.1} µs {:>6} {:>5} {:>7} {:>5} {:>10.1} {:>8.1e} {:>8.1e} {:>5} {:>8.1e} {:>8.1e} {:>8.1e} {:>8.1e}",
             r.label,
             r.time.as_secs_f64() * 1e6,
             r.run.steps,
@@ -105,6 +134,9 @@ fn table(rows: &[Row], rhs_ns: f64) {
             own,
             r.acc.max_rel[0],
             r.acc.max_rel[1],
+            r.acc.argmax[1],
+            r.acc.late_rel[0],
+            r.acc.late_rel[1],
             r.acc.final_rel[0],
             r.acc.final_rel[1]
         );
@@ -156,10 +188,16 @@ fn summary(setup: &Setup) {
         hand.jacobian(*t, x, &setup.p, &mut jb);
         assert_eq!(a, b, "rhs at t = {t}");
         for (u, w) in ja.iter().zip(&jb) {
-            assert!((u - w).abs() <= 1e-12 * w.abs(), "jacobian at t = {t}: {ja:?} vs {jb:?}");
+            assert!(
+                (u - w).abs() <= 1e-12 * w.abs(),
+                "jacobian at t = {t}: {ja:?} vs {jb:?}"
+            );
         }
     }
-    let (v_end, pa_end) = (reference.states[2 * (setup.grid.len() - 1)], reference.states[2 * setup.grid.len() - 1]);
+    let (v_end, pa_end) = (
+        reference.states[2 * (setup.grid.len() - 1)],
+        reference.states[2 * setup.grid.len() - 1],
+    );
     println!(
         "\nsummary: valve–cylinder–load (2 states: Xm_dot, Pa), 0–{} s, {} output times, x0 = {:?}",
         hydrobond_bench_diffsol::T_END,
@@ -170,14 +208,21 @@ fn summary(setup: &Setup) {
         "reference: hydrobond Dopri5 rtol 1e-12 atol 1e-15 ({} steps); v(T) = {v_end:.9} m/s, Pa(T) = {pa_end:.6} Pa",
         reference.steps
     );
-    let jit_ns = rhs_ns(setup, &jit, &reference);
-    let hand_ns = rhs_ns(setup, &hand, &reference);
+    let check =
+        hydrobond_bench_diffsol::simulate(setup, &hand, Method::DiffsolTsit45, 1e-11, 1e-14);
     println!(
-        "RHS alone (incl. the wrapper's counter): JIT {jit_ns:.1} ns, hand-written {hand_ns:.1} ns per call"
+        "reference check: diffsol Tsit45 at rtol 1e-11 differs from it by {:.1e} (max over the grid, relative to peak)",
+        accuracy(&check, &reference).max()
+    );
+    let (jit_tp, jit_ns) = rhs_ns(setup, &jit, &reference);
+    let (hand_tp, hand_ns) = rhs_ns(setup, &hand, &reference);
+    println!(
+        "RHS alone (incl. the wrapper's counter), throughput / dependent chain: JIT {jit_tp:.1} / {jit_ns:.1} ns, \
+         hand-written {hand_tp:.1} / {hand_ns:.1} ns per call"
     );
     println!(
-        "errors: max over the grid of |x − ref| / peak |ref|, and |x(T) − ref(T)| / |ref(T)|; \
-         own ns/RHS = (time/sim − RHS calls × RHS ns) / RHS calls"
+        "errors: max over the grid of |x − ref| / peak |ref| (\"at ms\": where, for Pa; \"late\": over t ≥ 0.1 s only), and |x(T) − ref(T)| / |ref(T)|; \
+         own ns/RHS = (time/sim − RHS calls × dependent-chain RHS ns) / RHS calls"
     );
     let at = |r: f64| Method::ALL.map(|m| (m, r));
     println!("\nrtol 1e-6, atol 1e-9, JIT RHS:");
@@ -187,7 +232,8 @@ fn summary(setup: &Setup) {
     let hand_rows = measure(setup, &hand, &reference, "hand", &at(RTOL));
     table(&hand_rows, hand_ns);
 
-    let get = |rows: &[Row], m: Method| rows.iter().find(|r| r.method == m).map(|r| (r.time, r.acc));
+    let get =
+        |rows: &[Row], m: Method| rows.iter().find(|r| r.method == m).map(|r| (r.time, r.acc));
     let (dopri, dopri_acc) = get(&jit_rows, Method::HydrobondDopri5).expect("row");
     let (fastest, fastest_time, fastest_acc) = [Method::DiffsolTsit45, Method::DiffsolBdf]
         .into_iter()
@@ -208,7 +254,11 @@ fn summary(setup: &Setup) {
             "hydrobond less accurate"
         }
     );
-    for m in [Method::HydrobondStiff, Method::DiffsolTsit45, Method::DiffsolBdf] {
+    for m in [
+        Method::HydrobondStiff,
+        Method::DiffsolTsit45,
+        Method::DiffsolBdf,
+    ] {
         let (t, _) = get(&jit_rows, m).expect("row");
         println!(
             "  {} / hydrobond_dopri5 = {:.2}×",
@@ -219,17 +269,64 @@ fn summary(setup: &Setup) {
 
     // Work–precision: the same accuracy may need a different rtol in each library.
     println!("\nwork–precision, JIT RHS (atol scaled with rtol, atol = 1e-3·rtol):");
-    let sweep: Vec<(Method, f64)> = [1e-5, 1e-6, 1e-7, 1e-8]
+    let sweep: Vec<(Method, f64)> = [1e-5, 1e-6, 5e-7, 2e-7, 1e-7, 1e-8]
         .into_iter()
         .flat_map(|r| [(Method::HydrobondDopri5, r), (Method::DiffsolTsit45, r)])
-        .chain([1e-5, 1e-6, 1e-7].into_iter().flat_map(|r| [(Method::HydrobondStiff, r), (Method::DiffsolBdf, r)]))
+        .chain(
+            [1e-5, 1e-6, 1e-7]
+                .into_iter()
+                .flat_map(|r| [(Method::HydrobondStiff, r), (Method::DiffsolBdf, r)]),
+        )
         .collect();
     let rows = measure(setup, &jit, &reference, "jit", &sweep);
     table(&rows, jit_ns);
+    // At matched accuracy: the loosest hydrobond Dopri5 run at least as accurate (max over the
+    // grid, worse state) as diffsol's fastest at rtol 1e-6.
+    let matched = rows
+        .iter()
+        .filter(|r| r.method == Method::HydrobondDopri5 && r.acc.max() <= fastest_acc.max())
+        .min_by_key(|r| r.time);
+    if let Some(r) = matched {
+        println!(
+            "\nat matched accuracy: {} rtol 1e-6 ({:.1} µs, max error {:.1e}) / {} ({:.1} µs, max error {:.1e}) = {:.2}×",
+            fastest.name(),
+            fastest_time.as_secs_f64() * 1e6,
+            fastest_acc.max(),
+            r.label,
+            r.time.as_secs_f64() * 1e6,
+            r.acc.max(),
+            fastest_time.as_secs_f64() / r.time.as_secs_f64()
+        );
+    }
+}
+
+/// `--profile NAME`: run one method (JIT RHS, rtol 1e-6) for about 10 s, for `perf record`.
+fn profile(setup: &Setup, name: &str) {
+    let method = Method::ALL
+        .into_iter()
+        .find(|m| m.name() == name)
+        .unwrap_or_else(|| panic!("--profile takes one of {:?}", Method::ALL.map(Method::name)));
+    let jit = Jit::new(&setup.model);
+    let mut sim = prepare(setup, &jit, method, RTOL, ATOL);
+    let start = Instant::now();
+    let mut n = 0u64;
+    while start.elapsed() < Duration::from_secs(10) {
+        black_box(sim.run());
+        n += 1;
+    }
+    println!(
+        "{name}: {n} simulations, {:.1} µs each",
+        start.elapsed().as_secs_f64() * 1e6 / n as f64
+    );
 }
 
 fn main() {
     let setup = Setup::new();
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--profile") {
+        profile(&setup, args.get(i + 1).map_or("", String::as_str));
+        return;
+    }
     let summary_only = std::env::args().any(|a| a == "--summary-only");
     if !summary_only {
         let mut c = Criterion::default().configure_from_args();

@@ -59,12 +59,7 @@ impl Setup {
             .expect("prelude");
         let x0 = model.initial_state().to_vec();
         let grid = solve::uniform_grid(0.0, T_END, POINTS);
-        Self {
-            model,
-            p,
-            x0,
-            grid,
-        }
+        Self { model, p, x0, grid }
     }
 
     /// A parameter of `p` by name.
@@ -213,12 +208,7 @@ impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
         Ok(())
     }
 
-    fn jacobian(
-        &self,
-        t: f64,
-        x: &[f64],
-        jac: &mut [f64],
-    ) -> Option<Result<(), solve::RhsError>> {
+    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), solve::RhsError>> {
         self.eq.jacobian(t, x, self.p, jac);
         Some(Ok(()))
     }
@@ -277,13 +267,7 @@ pub struct Run {
 /// For diffsol the problem (builder, closures, tolerances) is built once per call too, like
 /// hydrobond's `solve` checks its settings and allocates its work vectors per call; use
 /// [`Prepared`] to time the solve alone.
-pub fn simulate<E: Equations>(
-    setup: &Setup,
-    eq: &E,
-    method: Method,
-    rtol: f64,
-    atol: f64,
-) -> Run {
+pub fn simulate<E: Equations>(setup: &Setup, eq: &E, method: Method, rtol: f64, atol: f64) -> Run {
     prepare(setup, eq, method, rtol, atol).run()
 }
 
@@ -335,7 +319,9 @@ pub fn prepare<'a, E: Equations>(
                 }),
             }
         }
-        Method::DiffsolTsit45 | Method::DiffsolBdf => diffsol_prepared(setup, eq, method, rtol, atol),
+        Method::DiffsolTsit45 | Method::DiffsolBdf => {
+            diffsol_prepared(setup, eq, method, rtol, atol)
+        }
     }
 }
 
@@ -365,7 +351,10 @@ fn diffsol_prepared<'a, E: Equations>(
                 y[1] = j[2] * v[0] + j[3] * v[1];
             },
         )
-        .init(move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&x0), n);
+        .init(
+            move |_p: &[f64], _t: f64, y: &mut [f64]| y.copy_from_slice(&x0),
+            n,
+        );
     let mut problem = problem.build().expect("diffsol problem builds");
     problem.ode_options.max_number_timesteps = 10_000_000;
     let grid: &'a [f64] = &setup.grid;
@@ -411,7 +400,15 @@ pub struct Accuracy {
     pub max_rel: [f64; 2],
     /// Per state: `|x(T) − ref(T)| / |ref(T)|`.
     pub final_rel: [f64; 2],
+    /// Per state: the grid index where the error over the grid is largest.
+    pub argmax: [usize; 2],
+    /// Per state: as `max_rel`, over the grid times from [`LATE`] on (away from the spool
+    /// ramp's corners at 10 and 60 ms).
+    pub late_rel: [f64; 2],
 }
+
+/// Start of the "late" window of [`Accuracy::late_rel`], seconds.
+pub const LATE: f64 = 0.1;
 
 impl Accuracy {
     /// The worse of the two states, over the grid.
@@ -426,28 +423,55 @@ impl Accuracy {
 
 /// Errors of `run` against `reference` (both on the same grid).
 pub fn accuracy(run: &Run, reference: &Run) -> Accuracy {
+    let late_from = ((LATE / T_END) * (POINTS - 1) as f64).round() as usize;
     assert_eq!(run.states.len(), reference.states.len(), "same grid");
-    let rows = |r: &'_ Run| r.states.chunks_exact(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
+    let rows = |r: &'_ Run| {
+        r.states
+            .chunks_exact(2)
+            .map(|c| [c[0], c[1]])
+            .collect::<Vec<_>>()
+    };
     let (a, b) = (rows(run), rows(reference));
     let mut max_rel = [0.0; 2];
     let mut final_rel = [0.0; 2];
+    let mut argmax = [0; 2];
+    let mut late_rel = [0.0; 2];
     for j in 0..2 {
         let peak = b.iter().map(|r| r[j].abs()).fold(0.0, f64::max);
-        let err = a
+        let (i, err) = a
             .iter()
             .zip(&b)
             .map(|(x, y)| (x[j] - y[j]).abs())
-            .fold(0.0, f64::max);
+            .enumerate()
+            .fold((0, 0.0), |m, (i, e)| if e > m.1 { (i, e) } else { m });
         max_rel[j] = err / peak;
+        argmax[j] = i;
+        let late = a[late_from..]
+            .iter()
+            .zip(&b[late_from..])
+            .map(|(x, y)| (x[j] - y[j]).abs())
+            .fold(0.0, f64::max);
+        late_rel[j] = late / peak;
         let (x, y) = (a[a.len() - 1][j], b[b.len() - 1][j]);
         final_rel[j] = (x - y).abs() / y.abs();
     }
-    Accuracy { max_rel, final_rel }
+    Accuracy {
+        max_rel,
+        final_rel,
+        argmax,
+        late_rel,
+    }
 }
 
 /// The reference: hydrobond Dopri5 at rtol 1e-12, atol 1e-15, on the hand-written RHS.
 pub fn reference(setup: &Setup) -> Run {
-    simulate(setup, &Hand::new(setup), Method::HydrobondDopri5, 1e-12, 1e-15)
+    simulate(
+        setup,
+        &Hand::new(setup),
+        Method::HydrobondDopri5,
+        1e-12,
+        1e-15,
+    )
 }
 
 #[cfg(test)]
@@ -459,7 +483,13 @@ mod tests {
         let setup = Setup::new();
         let reference = reference(&setup);
         // A second, independent reference: diffsol's Tsit45 at a tight tolerance.
-        let check = simulate(&setup, &Hand::new(&setup), Method::DiffsolTsit45, 1e-11, 1e-14);
+        let check = simulate(
+            &setup,
+            &Hand::new(&setup),
+            Method::DiffsolTsit45,
+            1e-11,
+            1e-14,
+        );
         assert!(accuracy(&check, &reference).max() < 1e-8);
         let jit = Jit::new(&setup.model);
         for method in Method::ALL {
@@ -469,7 +499,12 @@ mod tests {
         }
         // Steady velocity: A·v = K·Xv·sqrt(Ps − Kf·v/A).
         let v = reference.states[reference.states.len() - 2];
-        let (a, k, kf, ps) = (setup.param("A"), setup.param("K"), setup.param("Kf"), setup.param("Ps"));
+        let (a, k, kf, ps) = (
+            setup.param("A"),
+            setup.param("K"),
+            setup.param("Kf"),
+            setup.param("Ps"),
+        );
         let residual = a * v - k * 0.002 * (ps - kf * v / a).sqrt();
         assert!(residual.abs() < 1e-3 * a * v, "v = {v}");
     }
