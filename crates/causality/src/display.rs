@@ -8,11 +8,22 @@ use crate::report::{
 use graph::RPreference;
 use std::fmt::{self, Display, Formatter, Write as _};
 
+/// A name split into its text and its trailing number, so `b2` sorts before `b10`.
+fn natural_key(name: &str) -> (&str, u64, &str) {
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    let (text, number) = name.split_at(name.len() - digits);
+    (text, number.parse().unwrap_or(u64::MAX), name)
+}
+
 impl Display for CausalityReport {
     fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
         writeln!(f, "causality of {} bonds", self.bonds.len())?;
         writeln!(f)?;
-        let bond_rows = self.bonds.iter().map(|b| {
+        // Rows in natural order of bond name (b2 before b10), so chain-declared models read in
+        // the book's bond order; the JSON form keeps bond index order.
+        let mut ordered: Vec<_> = self.bonds.iter().collect();
+        ordered.sort_by(|a, b| natural_key(&a.bond).cmp(&natural_key(&b.bond)));
+        let bond_rows = ordered.into_iter().map(|b| {
             vec![
                 b.bond.clone(),
                 format!("{} → {}", b.from, b.to),
@@ -225,4 +236,16 @@ fn write_summary(f: &mut Formatter<'_>, report: &CausalityReport) -> fmt::Result
         report.overridden_preferences.len(),
         report.conflicts.len()
     )
+}
+
+#[cfg(test)]
+mod natural_order_tests {
+    use super::natural_key;
+
+    #[test]
+    fn trailing_numbers_sort_numerically() {
+        let mut names = vec!["b10", "b2", "a", "b1", "x3y"];
+        names.sort_by_key(|n| natural_key(n));
+        assert_eq!(names, ["a", "b1", "b2", "b10", "x3y"]);
+    }
 }
