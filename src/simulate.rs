@@ -133,6 +133,24 @@ impl Rhs for ModelRhs<'_> {
         )
     }
 
+    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
+        Some(self.model.jacobian_pattern())
+    }
+
+    fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        values: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        let mut ws = self.workspace.borrow_mut();
+        Some(
+            self.model
+                .jacobian_values(t, x, &self.parameters, values, &mut ws)
+                .map_err(rhs_error),
+        )
+    }
+
     fn is_autonomous(&self) -> bool {
         self.autonomous
     }

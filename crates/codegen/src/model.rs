@@ -102,6 +102,8 @@ pub struct CompiledModel {
     event_origins: Vec<String>,
     direct_pattern: Vec<(u32, u32)>,
     jacobian_pattern: Vec<(u32, u32)>,
+    /// Where each entry of `direct_pattern` sits in `jacobian_pattern`.
+    direct_in_total: Vec<usize>,
     blocks: Vec<Block>,
     sensitivity: Option<Sensitivity>,
     newton: NewtonConfig,
@@ -206,6 +208,16 @@ impl CompiledModel {
         };
         let program = builder.build(&config.compile)?;
         let jacobian_pattern = total_pattern(&model.jacobian.pattern, sensitivity.as_ref());
+        let direct_in_total = model
+            .jacobian
+            .pattern
+            .iter()
+            .map(|entry| {
+                jacobian_pattern
+                    .binary_search(entry)
+                    .expect("the total pattern contains the direct pattern")
+            })
+            .collect();
         Ok(CompiledModel {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             program,
@@ -223,6 +235,7 @@ impl CompiledModel {
             event_origins: model.events.iter().map(|e| e.origin.clone()).collect(),
             direct_pattern: model.jacobian.pattern.clone(),
             jacobian_pattern,
+            direct_in_total,
             blocks,
             sensitivity,
             newton: config.newton,
@@ -483,17 +496,81 @@ impl CompiledModel {
             .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)?;
         newton::scatter(jac, n, &self.direct_pattern, &ws.values);
         if let Some(s) = &self.sensitivity {
-            self.add_implicit_part(s, (t, x, p_all), jac, ws)?;
+            self.implicit_sensitivity(s, (t, x, p_all), ws)?;
+            let (n_x, n_z) = (n, self.unknown_names.len());
+            let b = &ws.sensitivity;
+            for i in 0..n_x {
+                for j in 0..n_z {
+                    let d = b.df_dz[i * n_z + j];
+                    if d != 0.0 {
+                        for k in 0..n_x {
+                            jac[i * n_x + k] += d * b.dz_dx[j * n_x + k];
+                        }
+                    }
+                }
+            }
         }
         Ok(())
     }
 
-    /// `J += ∂f/∂z · dz/dx`.
-    fn add_implicit_part(
+    /// The Jacobian `∂f/∂x` as its entries at [`jacobian_pattern`](Self::jacobian_pattern), in
+    /// that order (`values` has one per entry): the same numbers as [`jacobian`](Self::jacobian)
+    /// without the dense `n_states²` matrix. With implicit blocks it is the total derivative,
+    /// as there; its implicit part still goes through the blocks' dense `dz/dx`
+    /// (`n_unknowns × n_states`), which is small for the loops hydraulic models have.
+    pub fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        values: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        if values.len() != self.jacobian_pattern.len() {
+            return Err(CodegenError::LengthMismatch {
+                function: "jacobian_values".to_string(),
+                argument: "values".to_string(),
+                expected: self.jacobian_pattern.len(),
+                found: values.len(),
+            });
+        }
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program
+            .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)?;
+        values.fill(0.0);
+        for (&slot, &v) in self.direct_in_total.iter().zip(&ws.values) {
+            values[slot] = v;
+        }
+        if let Some(s) = &self.sensitivity {
+            self.implicit_sensitivity(s, (t, x, p_all), ws)?;
+            let (n_x, n_z) = (self.n_states(), self.unknown_names.len());
+            let b = &ws.sensitivity;
+            for (v, &(i, k)) in values.iter_mut().zip(&self.jacobian_pattern) {
+                let (i, k) = (i as usize, k as usize);
+                let mut sum = 0.0;
+                for j in 0..n_z {
+                    sum += b.df_dz[i * n_z + j] * b.dz_dx[j * n_x + k];
+                }
+                *v += sum;
+            }
+        }
+        Ok(())
+    }
+
+    /// `∂f/∂z` and `dz/dx = −(∂g/∂z)⁻¹·∂g/∂x` (dense, into the workspace's sensitivity buffers).
+    fn implicit_sensitivity(
         &self,
         s: &Sensitivity,
         (t, x, p): (f64, &[f64], &[f64]),
-        jac: &mut [f64],
         ws: &mut Workspace,
     ) -> Result<(), CodegenError> {
         let (n_x, n_z) = (self.n_states(), self.unknown_names.len());
@@ -524,16 +601,6 @@ impl CompiledModel {
             newton::lu_solve(&b.dg_dz, n_z, &b.pivots, &mut b.column);
             for j in 0..n_z {
                 b.dz_dx[j * n_x + k] = b.column[j];
-            }
-        }
-        for i in 0..n_x {
-            for j in 0..n_z {
-                let d = b.df_dz[i * n_z + j];
-                if d != 0.0 {
-                    for k in 0..n_x {
-                        jac[i * n_x + k] += d * b.dz_dx[j * n_x + k];
-                    }
-                }
             }
         }
         Ok(())

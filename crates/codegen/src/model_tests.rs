@@ -80,6 +80,21 @@ fn check_jacobian(m: &CompiledModel, t: f64, x: &[f64], p: &[f64], ws: &mut Work
     let n = m.n_states();
     let mut jac = vec![0.0; n * n];
     m.jacobian(t, x, p, &mut jac, ws).expect("lengths match");
+    // The sparse values are the dense matrix's entries on the pattern, and nothing is outside it.
+    let pattern = m.jacobian_pattern();
+    let mut values = vec![0.0; pattern.len()];
+    m.jacobian_values(t, x, p, &mut values, ws)
+        .expect("lengths match");
+    let mut on_pattern = vec![false; n * n];
+    for (&(i, k), v) in pattern.iter().zip(&values) {
+        let dense = jac[i as usize * n + k as usize];
+        on_pattern[i as usize * n + k as usize] = true;
+        assert!(
+            (dense - v).abs() <= 1e-12 * dense.abs().max(1e-300),
+            "J[{i}][{k}]: dense {dense}, sparse {v}"
+        );
+    }
+    assert!(jac.iter().zip(&on_pattern).all(|(v, on)| *on || *v == 0.0));
     for k in 0..n {
         let h = 1e-6 * x[k].abs().max(1e-3);
         let (mut plus, mut minus) = (x.to_vec(), x.to_vec());
@@ -361,6 +376,16 @@ fn wrong_lengths_and_workspaces_are_errors() {
         assert_eq!(
             err.to_string(),
             "`J` of `jacobian` has length 3, expected 9"
+        );
+        let err = m
+            .jacobian_values(0.0, &[0.0; 3], &p, &mut [0.0; 1], &mut ws)
+            .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "`values` of `jacobian_values` has length 1, expected {}",
+                m.jacobian_pattern().len()
+            )
         );
         let err = m.prelude(&[0.0; 6], &mut [0.0; 8], &mut ws).unwrap_err();
         assert_eq!(

@@ -16,7 +16,8 @@ use crate::stepper::{Ctx, Stepper};
 /// `grid` must be finite and strictly increasing with at least two times; the solver steps on
 /// its own and fills the grid by dense output. All work vectors are allocated here, before the
 /// loop: the integration loop itself allocates nothing except for each located event (its
-/// record) and, in the stiff method, nalgebra's pivot record of each LU factorisation.
+/// record) and, in the stiff method, nalgebra's pivot record of each dense LU factorisation
+/// (faer's sparse numeric LU may grow its factor buffers; see `sparse.rs`).
 ///
 /// # Errors
 ///
@@ -46,7 +47,10 @@ pub fn solve<R: Rhs + ?Sized>(
             run(rhs, Rk4::new(n, dt, t0), x0, grid, settings, names)
         }
         Solver::Dopri5 => run(rhs, Dopri5::new(n), x0, grid, settings, names),
-        Solver::Stiff => run(rhs, Rodas4::new(n), x0, grid, settings, names),
+        Solver::Stiff => {
+            let stepper = Rodas4::new(rhs).map_err(SolveError::InvalidInput)?;
+            run(rhs, stepper, x0, grid, settings, names)
+        }
     }
 }
 

@@ -34,8 +34,12 @@
 //! - [`Solver::Dopri5`]: Dormand–Prince 5(4), adaptive, FSAL, PI step control, dense output.
 //!   The default for non-stiff models.
 //! - [`Solver::Stiff`]: Rodas4, a stiffly accurate, L-stable Rosenbrock method of order 4(3)
-//!   with the model's Jacobian (or finite differences) and nalgebra's LU, for models where a
-//!   tiny oil volume or a pump-shaft mode sits beside a slow load.
+//!   with the model's Jacobian (or finite differences), for models where a tiny oil volume or a
+//!   pump-shaft mode sits beside a slow load. Its iteration matrix `I/(hγ) − J` is factorised by
+//!   nalgebra's dense LU, or, when the right-hand side declares a sparse Jacobian
+//!   ([`Rhs::jacobian_pattern`], [`Rhs::jacobian_values`]) and has more than 64 states, by
+//!   faer's sparse LU on that pattern (symbolic analysis once per solve, numeric factorisation
+//!   per step): a lumped hydraulic line of 10³–10⁵ states never forms an `n × n` matrix.
 //!
 //! # Events
 //!
@@ -58,13 +62,16 @@
 //!
 //! # Work and allocation
 //!
-//! [`Stats`] counts RHS calls, Jacobians, LU factorisations, accepted and rejected steps and
-//! events. Work vectors and the output rows are allocated once per solve, before the loop.
+//! [`Stats`] counts RHS calls, Jacobians, LU factorisations (and how many were sparse),
+//! accepted and rejected steps and events. Work vectors and the output rows are allocated once
+//! per solve, before the loop; so are the sparse LU's structure, symbolic analysis and scratch
+//! memory (faer may still grow its `L`/`U` buffers in a numeric factorisation, see `sparse.rs`).
 //!
 //! # Crate features
 //!
-//! None. The dense linear algebra is nalgebra's; faer is not a dependency (see `linear.rs`: for
-//! the system sizes of hydraulic circuits nalgebra's LU is as fast, and faer costs ~45 s of build).
+//! None. The dense linear algebra is nalgebra's; large sparse systems use faer's sparse LU
+//! (faer with `default-features = false, features = ["std", "sparse-linalg"]`, always built:
+//! about 60 s of a cold dev build, most of it faer and its gemm kernels).
 
 #![deny(missing_docs)]
 
@@ -78,6 +85,7 @@ mod output;
 mod rhs;
 mod rk4;
 mod rosenbrock;
+mod sparse;
 mod stats;
 mod stepper;
 

@@ -1,12 +1,72 @@
-//! The dense linear solves of the stiff method: nalgebra's LU with partial pivoting.
+//! The linear solves of the stiff method, and the choice between them ([`IterationMatrix`]).
 //!
-//! The matrix storage is recycled between factorisations (`LU::l_unpack` hands the buffer back),
-//! so the only allocation per factorisation is nalgebra's pivot record (`n` index pairs).
-//! faer is not used: the models this crate serves have a few to a few tens of states, where
-//! nalgebra's LU is as fast as faer's (rust-notes §2: 50×50 in 28 µs against 29 µs, release)
-//! and faer would add about 45 s to a cold build.
+//! Dense: nalgebra's LU with partial pivoting. The matrix storage is recycled between
+//! factorisations (`LU::l_unpack` hands the buffer back), so the only allocation per
+//! factorisation is nalgebra's pivot record (`n` index pairs).
+//!
+//! Sparse: faer's sparse LU on the Jacobian's pattern (`sparse.rs`), chosen once per solve when
+//! the right-hand side declares a pattern ([`Rhs::jacobian_pattern`](crate::Rhs::jacobian_pattern))
+//! and has more than [`DENSE_MAX_STATES`] states.
 
 use nalgebra::{DMatrix, DVectorViewMut, Dyn, LU};
+
+use crate::sparse::SparseLu;
+
+/// The largest system solved densely even when the right-hand side declares a sparse pattern.
+///
+/// Up to 64 states a dense LU costs at most `2/3·64³ ≈ 1.7·10⁵` flops on contiguous memory
+/// (about 30 µs in release, level with one step's RHS work of such a model), and the book's
+/// circuits (3 to a few tens of states, coupled through junctions) have Jacobians that are
+/// fairly dense anyway; a sparse LU only pays off beyond that, where the dense `O(n³)` cost and
+/// `n²` storage grow out of reach while a lumped line's banded LU stays `O(n)`. Keeping every
+/// model of this size on the dense path also keeps their results unchanged.
+pub(crate) const DENSE_MAX_STATES: usize = 64;
+
+/// The factorised iteration matrix `diag·I − J` of one solve, dense or sparse.
+pub(crate) enum IterationMatrix {
+    /// `J` is row-major `n × n`.
+    Dense(DenseLu),
+    /// `J` is given by its values in the pattern's order.
+    Sparse(Box<SparseLu>),
+}
+
+impl IterationMatrix {
+    /// The dense solver, or the sparse one when `pattern` is given and `n` exceeds
+    /// [`DENSE_MAX_STATES`]; an invalid pattern is an error.
+    pub(crate) fn choose(n: usize, pattern: Option<&[(u32, u32)]>) -> Result<Self, String> {
+        match pattern {
+            Some(pattern) if n > DENSE_MAX_STATES => {
+                Ok(Self::Sparse(Box::new(SparseLu::new(n, pattern)?)))
+            }
+            Some(pattern) => {
+                crate::sparse::check_pattern(n, pattern)?;
+                Ok(Self::Dense(DenseLu::new(n)))
+            }
+            None => Ok(Self::Dense(DenseLu::new(n))),
+        }
+    }
+
+    /// Whether this is the sparse solver.
+    pub(crate) fn is_sparse(&self) -> bool {
+        matches!(self, Self::Sparse(_))
+    }
+
+    /// Factorises `diag·I − J`; `false` when singular.
+    pub(crate) fn factor_shifted(&mut self, diag: f64, jac: &[f64]) -> bool {
+        match self {
+            Self::Dense(lu) => lu.factor_shifted(diag, jac),
+            Self::Sparse(lu) => lu.factor_shifted(diag, jac),
+        }
+    }
+
+    /// Solves the last factorised system in place; `false` when not usable or not finite.
+    pub(crate) fn solve(&mut self, b: &mut [f64]) -> bool {
+        match self {
+            Self::Dense(lu) => lu.solve(b),
+            Self::Sparse(lu) => lu.solve(b),
+        }
+    }
+}
 
 /// An LU factorisation whose storage is reused from one factorisation to the next.
 pub(crate) struct DenseLu {

@@ -65,6 +65,30 @@ pub trait Rhs {
         None
     }
 
+    /// The structurally non-zero entries `(row, column)` of `∂f/∂x`, sorted row-major without
+    /// repeats, or `None` (the default) when the right-hand side gives no sparse Jacobian.
+    ///
+    /// With a pattern and more than 64 states the stiff method factorises its iteration matrix
+    /// with a sparse LU (faer) on this pattern plus the diagonal, analysed once per solve, and
+    /// takes the Jacobian from [`jacobian_values`](Rhs::jacobian_values); it never allocates
+    /// an `n × n` matrix then. Called once per solve.
+    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
+        None
+    }
+
+    /// Writes the Jacobian entries at `(t, x)` into `values`, one per entry of
+    /// [`jacobian_pattern`](Rhs::jacobian_pattern) and in its order, or returns `None` (the
+    /// default) when there are none. A right-hand side that declares a pattern must give them.
+    fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        values: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        let _ = (t, x, values);
+        None
+    }
+
     /// `true` when `f` does not depend on `t` explicitly. The stiff method then skips the
     /// numerical `∂f/∂t` (one evaluation per step). The default `false` is always safe.
     fn is_autonomous(&self) -> bool {
@@ -106,6 +130,17 @@ impl<R: Rhs + ?Sized> Rhs for &R {
     }
     fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), RhsError>> {
         (**self).jacobian(t, x, jac)
+    }
+    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
+        (**self).jacobian_pattern()
+    }
+    fn jacobian_values(
+        &self,
+        t: f64,
+        x: &[f64],
+        values: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        (**self).jacobian_values(t, x, values)
     }
     fn is_autonomous(&self) -> bool {
         (**self).is_autonomous()
@@ -190,6 +225,8 @@ mod tests {
         let by_ref: &dyn Rhs = &rhs;
         assert_eq!(by_ref.n_states(), 3);
         assert!(by_ref.jacobian(0.0, &[0.0; 3], &mut [0.0; 9]).is_none());
+        assert!(by_ref.jacobian_pattern().is_none());
+        assert!(by_ref.jacobian_values(0.0, &[0.0; 3], &mut []).is_none());
         assert!(!by_ref.is_autonomous());
     }
 

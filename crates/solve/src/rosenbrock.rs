@@ -3,8 +3,11 @@
 //! *Solving ODEs II*, §IV.7, coefficient set 1 of `rodas.f`).
 //!
 //! Each step evaluates the Jacobian once (analytic, or forward differences), factorises
-//! `I/(hγ) − J` once (nalgebra LU) and reuses that factorisation for all six stages; a rejected
-//! step keeps the Jacobian and refactorises with the new `h`. Non-autonomous models get `∂f/∂t`
+//! `I/(hγ) − J` once and reuses that factorisation for all six stages; a rejected step keeps the
+//! Jacobian and refactorises with the new `h`. The linear solver is chosen once per solve
+//! (`linear.rs`): nalgebra's dense LU, or, for a right-hand side with a Jacobian pattern and more
+//! than 64 states, faer's sparse LU whose symbolic analysis is done once per solve and only the
+//! numeric factorisation repeated. Non-autonomous models get `∂f/∂t`
 //! by a forward difference in `t`. Step control is Hairer's (ratio in `[0.2, 6]`, safety 0.9)
 //! with Gustafsson's predictive controller. Dense output is the method's own 3rd-order
 //! continuous extension.
@@ -14,7 +17,7 @@
 //! compliance beside a 1 s load needs.
 
 use crate::error::{Failure, Quantity, first_non_finite};
-use crate::linear::DenseLu;
+use crate::linear::IterationMatrix;
 use crate::rhs::Rhs;
 use crate::stepper::{Ctx, Stepper};
 
@@ -121,12 +124,17 @@ pub(crate) struct Rodas4 {
     h_last: f64,
     x: Vec<f64>,
     x_prev: Vec<f64>,
-    /// `f(t, x)`, `∂f/∂t` and the row-major Jacobian at the current point.
+    /// `f(t, x)`, `∂f/∂t` and the Jacobian at the current point: row-major `n × n` for the
+    /// dense solver, one value per pattern entry for the sparse one.
     f0: Vec<f64>,
     ft: Vec<f64>,
     jac: Vec<f64>,
     jac_fresh: bool,
-    lu: DenseLu,
+    lu: IterationMatrix,
+    /// The right-hand side's Jacobian pattern (empty when it has none), and, for the dense
+    /// solver, a buffer for the values on it (scattered into `jac`).
+    pattern: Vec<(u32, u32)>,
+    pattern_values: Vec<f64>,
     /// Stage increments `u_1 … u_6`.
     u: [Vec<f64>; 6],
     y: Vec<f64>,
@@ -146,10 +154,20 @@ pub(crate) struct Rodas4 {
 }
 
 impl Rodas4 {
-    /// A Rodas4 integrator for `n` states.
-    pub(crate) fn new(n: usize) -> Self {
+    /// A Rodas4 integrator for `rhs`, with the linear solver chosen for its size and pattern;
+    /// an invalid pattern is an error (its message says why).
+    pub(crate) fn new<R: Rhs + ?Sized>(rhs: &R) -> Result<Self, String> {
+        let n = rhs.n_states();
+        let pattern = rhs.jacobian_pattern();
+        let lu = IterationMatrix::choose(n, pattern)?;
+        let pattern = pattern.map(<[_]>::to_vec).unwrap_or_default();
+        let (jac_len, pattern_values) = if lu.is_sparse() {
+            (pattern.len(), Vec::new())
+        } else {
+            (n * n, vec![0.0; pattern.len()])
+        };
         let v = || vec![0.0; n];
-        Self {
+        Ok(Self {
             n,
             t: 0.0,
             t_prev: 0.0,
@@ -159,9 +177,11 @@ impl Rodas4 {
             x_prev: v(),
             f0: v(),
             ft: v(),
-            jac: vec![0.0; n * n],
+            jac: vec![0.0; jac_len],
             jac_fresh: false,
-            lu: DenseLu::new(n),
+            lu,
+            pattern,
+            pattern_values,
             u: std::array::from_fn(|_| v()),
             y: v(),
             ynew: v(),
@@ -175,15 +195,30 @@ impl Rodas4 {
             rejected: false,
             dense: std::array::from_fn(|_| v()),
             dense_ready: false,
-        }
+        })
     }
 
     /// `∂f/∂x` (analytic or forward differences) and, unless autonomous, `∂f/∂t` at `(t, x)`;
     /// `f0 = f(t, x)` must already be current.
     fn prepare_jacobian<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
-        let (t, n) = (self.t, self.n);
+        let t = self.t;
         ctx.stats.jacobian_calls += 1;
-        match ctx.rhs.jacobian(t, &self.x, &mut self.jac) {
+        let given = if self.lu.is_sparse() {
+            match ctx.rhs.jacobian_values(t, &self.x, &mut self.jac) {
+                Some(result) => Some(result),
+                None => {
+                    return Err(Failure::Rhs {
+                        t,
+                        message: "Jacobian: the right-hand side declares a Jacobian pattern \
+                                  but gives no values for it"
+                            .to_owned(),
+                    });
+                }
+            }
+        } else {
+            self.dense_analytic_jacobian(ctx)
+        };
+        match given {
             Some(Err(e)) => {
                 return Err(Failure::Rhs {
                     t,
@@ -192,9 +227,10 @@ impl Rodas4 {
             }
             Some(Ok(())) => {
                 if let Some((k, value)) = first_non_finite(&self.jac) {
+                    let (row, col) = self.entry(k);
                     return Err(Failure::NonFinite {
                         t,
-                        quantity: Quantity::Jacobian(k / n, k % n),
+                        quantity: Quantity::Jacobian(row, col),
                         value,
                     });
                 }
@@ -212,6 +248,39 @@ impl Rodas4 {
         }
         self.jac_fresh = true;
         Ok(())
+    }
+
+    /// The dense Jacobian from [`Rhs::jacobian`], or else scattered from
+    /// [`Rhs::jacobian_values`] on the pattern; `None` when the right-hand side has neither.
+    fn dense_analytic_jacobian<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+    ) -> Option<Result<(), crate::rhs::RhsError>> {
+        let (t, n) = (self.t, self.n);
+        if let Some(result) = ctx.rhs.jacobian(t, &self.x, &mut self.jac) {
+            return Some(result);
+        }
+        if self.pattern.is_empty() {
+            return None;
+        }
+        let result = ctx
+            .rhs
+            .jacobian_values(t, &self.x, &mut self.pattern_values)?;
+        self.jac.fill(0.0);
+        for (&(r, c), v) in self.pattern.iter().zip(&self.pattern_values) {
+            self.jac[r as usize * n + c as usize] = *v;
+        }
+        Some(result)
+    }
+
+    /// `(row, column)` of entry `k` of the Jacobian storage.
+    fn entry(&self, k: usize) -> (usize, usize) {
+        if self.lu.is_sparse() {
+            let (r, c) = self.pattern[k];
+            (r as usize, c as usize)
+        } else {
+            (k / self.n, k % self.n)
+        }
     }
 
     /// Forward-difference Jacobian, one evaluation per state (the increment is documented on
@@ -372,6 +441,9 @@ impl Stepper for Rodas4 {
                 h = t_end - self.t;
             }
             ctx.stats.lu_factorisations += 1;
+            if self.lu.is_sparse() {
+                ctx.stats.sparse_factorisations += 1;
+            }
             let err = if self.lu.factor_shifted(1.0 / (h * GAMMA), &self.jac) {
                 match self.stages(ctx, h) {
                     Ok(err) => err,

@@ -12,6 +12,10 @@ pub struct Stats {
     pub jacobian_calls: u64,
     /// LU factorisations of the stiff method's iteration matrix `I/(hγ) − J`.
     pub lu_factorisations: u64,
+    /// Of [`lu_factorisations`](Self::lu_factorisations), those done by the sparse LU (faer, on
+    /// the right-hand side's Jacobian pattern); 0 when the solve used the dense LU.
+    #[serde(default)]
+    pub sparse_factorisations: u64,
     /// Triangular solves with a factorised iteration matrix (six per stiff step).
     pub linear_solves: u64,
     /// Steps accepted.

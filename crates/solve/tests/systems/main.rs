@@ -9,4 +9,5 @@ mod convergence;
 mod events;
 mod failures;
 mod models;
+mod sparse;
 mod stiff;
