@@ -482,18 +482,7 @@ impl CompiledModel {
                 found: jac.len(),
             });
         }
-        self.check(ws)?;
-        if !self.blocks.is_empty() {
-            self.solve_implicit(t, x, p_all, ws)?;
-        }
-        let args = Args {
-            t,
-            x,
-            p: p_all,
-            z: &ws.z,
-        };
-        self.program
-            .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)?;
+        self.direct_jacobian(t, x, p_all, ws)?;
         newton::scatter(jac, n, &self.direct_pattern, &ws.values);
         if let Some(s) = &self.sensitivity {
             self.implicit_sensitivity(s, (t, x, p_all), ws)?;
@@ -511,6 +500,29 @@ impl CompiledModel {
             }
         }
         Ok(())
+    }
+
+    /// `∂f/∂x` with the implicit unknowns held fixed, into `ws.values` (at `direct_pattern`),
+    /// after solving the implicit blocks at `(t, x)`.
+    fn direct_jacobian(
+        &self,
+        t: f64,
+        x: &[f64],
+        p_all: &[f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        if !self.blocks.is_empty() {
+            self.solve_implicit(t, x, p_all, ws)?;
+        }
+        let args = Args {
+            t,
+            x,
+            p: p_all,
+            z: &ws.z,
+        };
+        self.program
+            .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)
     }
 
     /// The Jacobian `∂f/∂x` as its entries at [`jacobian_pattern`](Self::jacobian_pattern), in
@@ -534,18 +546,7 @@ impl CompiledModel {
                 found: values.len(),
             });
         }
-        self.check(ws)?;
-        if !self.blocks.is_empty() {
-            self.solve_implicit(t, x, p_all, ws)?;
-        }
-        let args = Args {
-            t,
-            x,
-            p: p_all,
-            z: &ws.z,
-        };
-        self.program
-            .eval(self.jacobian, args, &mut ws.values, &mut ws.scratch)?;
+        self.direct_jacobian(t, x, p_all, ws)?;
         values.fill(0.0);
         for (&slot, &v) in self.direct_in_total.iter().zip(&ws.values) {
             values[slot] = v;
