@@ -6,12 +6,13 @@
 //! from t = 0. Checked: the sparse path is taken, the pressure wave reaches the far end, and
 //! volume is conserved (what flowed in is what is stored plus what left through the load).
 
-use expr::units::Dimension;
-use graph::{Bond, BondGraph, Element, ElementId, ElementKind, Input, Law, Parameter};
+#[path = "common/lumped_line.rs"]
+mod lumped_line;
+
 use hydrobond::causality;
 use hydrobond::solve::Solver;
 use hydrobond::{Checked, Derived, SimulationConfig, simulate};
-use hydrobond::{expr, graph};
+use lumped_line::{LineParameters, lumped_line};
 
 const SEGMENTS: usize = 1_000;
 /// Per segment: compliance (m³/Pa), resistance (Pa·s/m³), inertance (Pa·s²/m³).
@@ -22,108 +23,17 @@ const I: f64 = 1e3;
 const R_LOAD: f64 = 1e9;
 const Q_IN: f64 = 1e-4;
 
-/// A law's form (`Law::Capacitance`, …), applied to its parsed text.
-type LawForm = fn(expr::ExprId) -> Law;
-
-/// Builds the line: elements with laws over the line's parameters `Cl`, `Rl`, `Il`, `Rload`.
-struct Line {
-    g: BondGraph,
-    bonds: usize,
-}
-
-impl Line {
-    fn element(
-        &mut self,
-        name: String,
-        kind: ElementKind,
-        law: Option<(LawForm, &str)>,
-    ) -> ElementId {
-        let mut element = Element::new(name, kind);
-        if let Some((form, text)) = law {
-            let e = self.g.exprs.parse(text).expect("the line's laws parse");
-            element = element.with_law(form(e));
-        }
-        self.g
-            .add_element(element)
-            .expect("the line's element names are unique")
-    }
-
-    /// A bond named `b<n>`; returns `n`.
-    fn bond(&mut self, from: ElementId, to: ElementId) -> usize {
-        self.bonds += 1;
-        let n = self.bonds;
-        self.g
-            .add_bond(from, to, Bond::named(format!("b{n}")))
-            .expect("the line's bond names are unique");
-        n
-    }
-
-    /// A resistor whose law reads its own bond: `Rl·f` (effort of flow) or `e/Rload` (flow of
-    /// effort).
-    fn resistor(&mut self, name: String, from: ElementId, law: fn(usize) -> (LawForm, String)) {
-        let r = self.element(name, ElementKind::Resistor, None);
-        let n = self.bond(from, r);
-        let (form, text) = law(n);
-        let e = self.g.exprs.parse(&text).expect("the line's laws parse");
-        if let Some(element) = self.g.element_mut(r) {
-            element.law = Some(form(e));
-        }
-    }
-}
-
-fn line() -> BondGraph {
-    use ElementKind::*;
-    let mut l = Line {
-        g: BondGraph::new(),
-        bonds: 0,
-    };
-    for (name, value) in [("Cl", C), ("Rl", R), ("Il", I), ("Rload", R_LOAD)] {
-        l.g.add_parameter(Parameter {
-            name: name.into(),
-            value,
-            dimension: Dimension::DIMENSIONLESS,
-            unit: String::new(),
-            description: None,
-        })
-        .expect("the line's parameter names are unique");
-    }
-    let qin =
-        l.g.exprs
-            .parse(&format!("step(t, 0, 0, {Q_IN:e})"))
-            .expect("the inflow parses");
-    l.g.add_input(Input {
-        name: "Qin".into(),
-        value: qin,
-        dimension: Dimension::VOLUME_FLOW,
-        description: None,
-    })
-    .expect("the inflow's name is new");
-    let source = l.element("Qin_src".into(), FlowSource, Some((Law::Source, "Qin")));
-    let mut node = l.element("P0".into(), ZeroJunction, None);
-    l.bond(source, node);
-    let c = l.element("C0".into(), Capacitor, Some((Law::Capacitance, "Cl")));
-    l.bond(node, c);
-    for k in 0..SEGMENTS {
-        let flow = l.element(format!("Q{k}"), OneJunction, None);
-        l.bond(node, flow);
-        l.resistor(format!("R{k}"), flow, |n| {
-            (Law::EffortOfFlow, format!("Rl*f_b{n}"))
-        });
-        let i = l.element(format!("I{k}"), Inertia, Some((Law::Inertance, "Il")));
-        l.bond(flow, i);
-        node = l.element(format!("P{}", k + 1), ZeroJunction, None);
-        l.bond(flow, node);
-        let c = l.element(
-            format!("C{}", k + 1),
-            Capacitor,
-            Some((Law::Capacitance, "Cl")),
-        );
-        l.bond(node, c);
-    }
-    l.resistor("Rload".into(), node, |n| {
-        (Law::FlowOfEffort, format!("e_b{n}/Rload"))
-    });
-    l.g
+fn line() -> graph::BondGraph {
+    lumped_line(
+        SEGMENTS,
+        LineParameters {
+            c: C,
+            r: R,
+            i: I,
+            r_load: R_LOAD,
+            q_in: Q_IN,
+        },
+    )
 }
 
 fn derived() -> Derived {
