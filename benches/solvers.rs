@@ -20,6 +20,9 @@
 //!
 //! Run: `cargo bench --bench solvers` (`-- sparse` for the second group only).
 
+#[path = "../crates/solve/tests/systems/diffusion.rs"]
+mod diffusion;
+use diffusion::DiffusionLine;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -151,77 +154,6 @@ fn bench_simulations(c: &mut Criterion) {
         });
     }
     group.finish();
-}
-
-/// `dx_i/dt = k·(x_{i−1} − 2x_i + x_{i+1}) − x_i³`, `x_{−1} = 1`, `x_n = 0`, `k = (n + 1)²`,
-/// with its dense Jacobian and, when `sparse`, its tridiagonal pattern and values.
-struct DiffusionLine {
-    n: usize,
-    k: f64,
-    pattern: Option<Vec<(u32, u32)>>,
-}
-
-impl DiffusionLine {
-    fn new(n: usize, sparse: bool) -> Self {
-        let pattern = sparse.then(|| {
-            let n = n as u32;
-            (0..n)
-                .flat_map(|i| [(i, i.wrapping_sub(1)), (i, i), (i, i + 1)])
-                .filter(|&(_, c)| c < n)
-                .collect()
-        });
-        Self {
-            n,
-            k: ((n + 1) * (n + 1)) as f64,
-            pattern,
-        }
-    }
-}
-
-impl Rhs for DiffusionLine {
-    fn n_states(&self) -> usize {
-        self.n
-    }
-    fn eval(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
-        let n = self.n;
-        for i in 0..n {
-            let left = if i == 0 { 1.0 } else { x[i - 1] };
-            let right = if i + 1 == n { 0.0 } else { x[i + 1] };
-            dx[i] = self.k * (left - 2.0 * x[i] + right) - x[i] * x[i] * x[i];
-        }
-        Ok(())
-    }
-    fn jacobian(&self, _t: f64, x: &[f64], j: &mut [f64]) -> Option<Result<(), RhsError>> {
-        let n = self.n;
-        j.fill(0.0);
-        for i in 0..n {
-            j[i * n + i] = -2.0 * self.k - 3.0 * x[i] * x[i];
-            if i > 0 {
-                j[i * n + i - 1] = self.k;
-            }
-            if i + 1 < n {
-                j[i * n + i + 1] = self.k;
-            }
-        }
-        Some(Ok(()))
-    }
-    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
-        self.pattern.as_deref()
-    }
-    fn jacobian_values(&self, _t: f64, x: &[f64], v: &mut [f64]) -> Option<Result<(), RhsError>> {
-        for (v, &(r, c)) in v.iter_mut().zip(self.pattern.as_deref()?) {
-            let r = r as usize;
-            *v = if r == c as usize {
-                -2.0 * self.k - 3.0 * x[r] * x[r]
-            } else {
-                self.k
-            };
-        }
-        Some(Ok(()))
-    }
-    fn is_autonomous(&self) -> bool {
-        true
-    }
 }
 
 fn bench_sparse(c: &mut Criterion) {

@@ -6,6 +6,7 @@
 
 mod closed_form;
 mod convergence;
+mod diffusion;
 mod events;
 mod failures;
 mod models;
