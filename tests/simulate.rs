@@ -61,13 +61,9 @@ fn piston_velocity_settles_to_the_flow_limited_value() {
         peak > 2.0 * pa_hand,
         "a pressure overshoot as the load accelerates: {peak}"
     );
-    // The spool ramp's two corners are located as events.
-    let times: Vec<f64> = sim.trajectory.events.iter().map(|e| e.time).collect();
-    assert_eq!(times.len(), 2, "{times:?}");
-    assert!(
-        (times[0] - 0.010).abs() < 1e-9 && (times[1] - 0.060).abs() < 1e-9,
-        "{times:?}"
-    );
+    // The spool ramp's two corners are stop times that steps land on, not events to search.
+    assert!(sim.trajectory.events.is_empty());
+    assert_eq!(sim.trajectory.stops, [0.010, 0.010 + 0.050]);
 }
 
 #[test]

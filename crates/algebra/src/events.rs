@@ -15,7 +15,14 @@ use std::collections::BTreeSet;
 /// - `step(t, t0, …)` jumps at `t - t0`; `ramp(t, t0, d, …)` kinks at `t - t0` and `t - t0 - d`.
 ///
 /// `abs` and `ssqrt` are continuous in value and are not events.
-pub(crate) fn switching_functions(pool: &mut ExprPool, roots: &[ExprId]) -> Vec<SwitchingFunction> {
+///
+/// A function of `t` and the `parameters` only, with `∂g/∂t = 1`, is a time event: its time
+/// `at = −g(t = 0)` is known before the solve (see [`SwitchingFunction::at`]).
+pub(crate) fn switching_functions(
+    pool: &mut ExprPool,
+    roots: &[ExprId],
+    parameters: &BTreeSet<&str>,
+) -> Vec<SwitchingFunction> {
     let order = pool.reachable(roots);
     let mut seen = BTreeSet::new();
     let mut out = Vec::new();
@@ -23,11 +30,33 @@ pub(crate) fn switching_functions(pool: &mut ExprPool, roots: &[ExprId]) -> Vec<
         for (value, origin) in switches_of(pool, id) {
             let value = pool.simplify(value);
             if pool.const_value(value).is_none() && seen.insert(value) {
-                out.push(SwitchingFunction { value, origin });
+                let at = time_of_switch(pool, value, parameters);
+                out.push(SwitchingFunction { value, origin, at });
             }
         }
     }
     out
+}
+
+/// `at` when `g = t − at` with `at` free of `t` and of everything but `parameters`.
+fn time_of_switch(pool: &mut ExprPool, g: ExprId, parameters: &BTreeSet<&str>) -> Option<ExprId> {
+    let reads = pool.free_vars(g);
+    if !reads.contains("t")
+        || reads
+            .iter()
+            .any(|v| v != "t" && !parameters.contains(v.as_str()))
+    {
+        return None;
+    }
+    let slope = pool.diff(g, "t");
+    let slope = pool.simplify(slope);
+    if pool.const_value(slope) != Some(1.0) {
+        return None;
+    }
+    let zero = pool.num(0.0);
+    let at_zero = pool.substitute(g, &[("t".to_owned(), zero)].into_iter().collect());
+    let at = pool.neg(at_zero);
+    Some(pool.simplify(at))
 }
 
 fn switches_of(pool: &mut ExprPool, id: ExprId) -> Vec<(ExprId, String)> {
@@ -45,5 +74,42 @@ fn switches_of(pool: &mut ExprPool, id: ExprId) -> Vec<(ExprId, String)> {
             vec![(start, origin.clone()), (end, origin)]
         }
         _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn events_of(text: &str, parameters: &[&str]) -> Vec<(String, Option<f64>)> {
+        let mut pool = ExprPool::new();
+        let root = pool.parse(text).unwrap();
+        let parameters: BTreeSet<&str> = parameters.iter().copied().collect();
+        let values = |name: &str| match name {
+            "t0" => Some(0.25),
+            "d" => Some(0.5),
+            _ => None,
+        };
+        switching_functions(&mut pool, &[root], &parameters)
+            .into_iter()
+            .map(|e| {
+                let at = e.at.map(|at| pool.eval(at, &values).unwrap());
+                (pool.display(e.value).to_string(), at)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn input_corners_are_time_events_and_state_switches_are_not() {
+        let ramp = events_of("ramp(t, t0, d, 0, 1)", &["t0", "d"]);
+        let times: Vec<Option<f64>> = ramp.iter().map(|(_, at)| *at).collect();
+        assert_eq!(times, [Some(0.25), Some(0.75)], "{ramp:?}");
+        assert_eq!(events_of("step(t, 2*t0, 0, 1)", &["t0"])[0].1, Some(0.5));
+        assert_eq!(events_of("if(t >= 1, 1, 0)", &[])[0].1, Some(1.0));
+        // Relief cracking depends on a state; a parabola in t is not `t − at`; an unknown name
+        // (not declared a parameter) could vary in time.
+        assert_eq!(events_of("if(P > Pset, P - Pset, 0)", &["Pset"])[0].1, None);
+        assert_eq!(events_of("sign(t*t - 1)", &[])[0].1, None);
+        assert_eq!(events_of("step(t, u, 0, 1)", &[])[0].1, None);
     }
 }

@@ -21,7 +21,7 @@ use crate::state_model::{ImplicitBlock, Output, ReduceConfig, State, StateKind, 
 use crate::symbolic;
 use crate::variables::VariableKind;
 use expr::{ExprId, ExprPool};
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
 /// Reduce an equation set to a state model with default options (all initial values 0).
 pub fn reduce(set: &EquationSet) -> Result<StateModel, AlgebraError> {
@@ -434,7 +434,15 @@ impl<'s> Reducer<'s> {
                 .flat_map(|b| b.residuals.iter().copied()),
         );
         event_roots.extend(self.set.inputs.iter().map(|d| d.value));
-        let events = crate::events::switching_functions(&mut self.pool, &event_roots);
+        let constant_in_time: BTreeSet<&str> = self
+            .set
+            .parameters
+            .iter()
+            .map(|p| p.name.as_str())
+            .chain(self.set.prelude.iter().map(|d| d.name.as_str()))
+            .collect();
+        let events =
+            crate::events::switching_functions(&mut self.pool, &event_roots, &constant_in_time);
         Ok(StateModel {
             prelude: sorted_prelude(&self.pool, &self.set.prelude)?,
             pool: self.pool,

@@ -127,6 +127,12 @@ pub struct SwitchingFunction {
     pub value: ExprId,
     /// The law it comes from, printed (`if(Pp > Pset, (Pp - Pset)/Rr, 0)`).
     pub origin: String,
+    /// When `value` is `t − at` with `at` an expression of parameters only (an input step or
+    /// ramp corner, `step(t, t0, …)`), the time of the switch: the solver then lands a step
+    /// exactly on it instead of searching for a sign change. `None` for a switch that depends
+    /// on the states, inputs or unknowns (relief cracking, friction sign).
+    #[serde(default)]
+    pub at: Option<ExprId>,
 }
 
 /// Options of [`crate::reduce_with`].

@@ -100,6 +100,8 @@ pub struct CompiledModel {
     jacobian: FunctionId,
     events: FunctionId,
     event_origins: Vec<String>,
+    stop_times: FunctionId,
+    stop_time_origins: Vec<String>,
     direct_pattern: Vec<(u32, u32)>,
     jacobian_pattern: Vec<(u32, u32)>,
     /// Where each entry of `direct_pattern` sits in `jacobian_pattern`.
@@ -189,8 +191,13 @@ impl CompiledModel {
         let rhs = builder.add("rhs", &indexed(&model.rhs), &names.layout)?;
         let outputs = builder.add("outputs", &indexed(&output_roots), &names.layout)?;
         let jacobian = builder.add("jacobian", &indexed(&model.jacobian.values), &names.layout)?;
-        let event_roots: Vec<ExprId> = model.events.iter().map(|e| e.value).collect();
+        // Switches at a time known from the parameters are stop times, not zero crossings.
+        let (timed, state_events): (Vec<_>, Vec<_>) =
+            model.events.iter().partition(|e| e.at.is_some());
+        let event_roots: Vec<ExprId> = state_events.iter().map(|e| e.value).collect();
         let events = builder.add("events", &indexed(&event_roots), &names.layout)?;
+        let stop_roots: Vec<ExprId> = timed.iter().filter_map(|e| e.at).collect();
+        let stop_times = names.stop_times(&mut builder, &stop_roots)?;
         let blocks = names.blocks(&mut builder)?;
         let sensitivity = match sensitivity_roots {
             Some((roots, patterns)) => {
@@ -232,7 +239,9 @@ impl CompiledModel {
             outputs,
             jacobian,
             events,
-            event_origins: model.events.iter().map(|e| e.origin.clone()).collect(),
+            event_origins: state_events.iter().map(|e| e.origin.clone()).collect(),
+            stop_times,
+            stop_time_origins: timed.iter().map(|e| e.origin.clone()).collect(),
             direct_pattern: model.jacobian.pattern.clone(),
             jacobian_pattern,
             direct_in_total,
@@ -428,9 +437,42 @@ impl CompiledModel {
         self.program.eval(function, args, out, &mut ws.scratch)
     }
 
-    /// Number of switching (zero-crossing) functions: where the model's laws switch branch.
+    /// Number of switching (zero-crossing) functions: where the model's laws switch branch
+    /// depending on the state (relief cracking, friction sign). Switches at a time known from
+    /// the parameters (input steps and ramp corners) are [stop times](Self::stop_times) instead.
     pub fn n_events(&self) -> usize {
         self.event_origins.len()
+    }
+
+    /// Number of stop times: switches of the model at a time that depends on the parameters
+    /// only (the jump of `step(t, t0, …)`, the corners of `ramp(t, t0, d, …)`).
+    pub fn n_stop_times(&self) -> usize {
+        self.stop_time_origins.len()
+    }
+
+    /// The law each stop time comes from, printed, in order.
+    pub fn stop_time_origins(&self) -> &[String] {
+        &self.stop_time_origins
+    }
+
+    /// The stop times in seconds for the parameters `p_all` (length
+    /// [`n_stop_times`](Self::n_stop_times)), in the order of
+    /// [`stop_time_origins`](Self::stop_time_origins): the solver lands a step on each.
+    pub fn stop_times(
+        &self,
+        p_all: &[f64],
+        times: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        let args = Args {
+            t: 0.0,
+            x: &[],
+            p: p_all,
+            z: &[],
+        };
+        self.program
+            .eval(self.stop_times, args, times, &mut ws.scratch)
     }
 
     /// The law each switching function comes from, printed, in order.
@@ -719,6 +761,17 @@ impl<'m> Names<'m> {
         }
         let roots: Vec<ExprId> = self.model.prelude.iter().map(|d| d.value).collect();
         builder.add("prelude", &indexed(&roots), &layout)
+    }
+
+    /// The stop times read the full parameter vector only.
+    fn stop_times(
+        &self,
+        builder: &mut ProgramBuilder<'_>,
+        roots: &[ExprId],
+    ) -> Result<FunctionId, CodegenError> {
+        let mut layout = Layout::new();
+        layout.parameters(&self.parameter_names)?;
+        builder.add("stop times", &indexed(roots), &layout)
     }
 
     fn blocks(&self, builder: &mut ProgramBuilder<'_>) -> Result<Vec<Block>, CodegenError> {

@@ -487,3 +487,36 @@ fn an_inconsistent_model_is_an_error() {
         "invalid state model: 3 states but 2 right-hand sides"
     );
 }
+
+#[test]
+fn time_switches_are_stop_times_and_state_switches_are_events() {
+    let mut model = fixtures::valve_cylinder();
+    let mut switch = |value: &str, at: Option<&str>, origin: &str| algebra::SwitchingFunction {
+        value: model.pool.parse(value).expect("parses"),
+        at: at.map(|at| model.pool.parse(at).expect("parses")),
+        origin: origin.to_owned(),
+    };
+    let events = vec![
+        switch("t - 0.01", Some("0.01"), "ramp start"),
+        switch("Pa - Ps", None, "relief"),
+        switch("t - 1e9*Ca", Some("1e9*Ca"), "derived"),
+    ];
+    model.events = events;
+    for backend in BACKENDS {
+        let m = compiled(&model, backend);
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        assert_eq!((m.n_events(), m.n_stop_times()), (1, 2));
+        assert_eq!(m.event_origins(), ["relief"]);
+        assert_eq!(m.stop_time_origins(), ["ramp start", "derived"]);
+        let mut times = [0.0; 2];
+        m.stop_times(&p, &mut times, &mut ws)
+            .expect("lengths match");
+        assert_eq!(times, [0.01, 1e9 * p[7]]);
+        let mut g = [0.0];
+        m.events(0.0, &[3e6, 0.0, 0.0], &p, &mut g, &mut ws)
+            .expect("lengths match");
+        assert_eq!(g, [3e6 - 14e6]);
+        assert!(m.stop_times(&p, &mut [0.0; 3], &mut ws).is_err());
+    }
+}

@@ -8,7 +8,7 @@
 
 use crate::error::Failure;
 use crate::rhs::Rhs;
-use crate::stepper::{Ctx, Stepper};
+use crate::stepper::{Ctx, Stepper, end_stage_time};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -101,8 +101,14 @@ impl Dopri5 {
     }
 
     /// The six new stages of a step of size `h` from `(t, x)`; leaves the 5th-order solution in
-    /// `y1`, `f(t + h, y1)` in `k[6]`, and returns the scaled error norm.
-    fn attempt<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>, h: f64) -> Result<f64, Failure> {
+    /// `y1`, `f(t + h, y1)` in `k[6]`, and returns the scaled error norm. The stages at the
+    /// step's end are evaluated at `t_right` (see [`end_stage_time`]).
+    fn attempt<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        h: f64,
+        t_right: f64,
+    ) -> Result<f64, Failure> {
         let t = self.t;
         let n = self.x.len();
         // Re-slicing every vector to `n` once lets the compiler drop the bounds checks below. Each
@@ -136,14 +142,14 @@ impl Dopri5 {
             y[i] = (x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]))
                 + h * A65 * k5[i];
         }
-        ctx.eval(t + h, y, k6)?;
+        ctx.eval(t_right, y, k6)?;
         let k6 = &k6[..n];
         let y1 = &mut self.y1[..n];
         for i in 0..n {
             y1[i] = (x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]))
                 + h * A76 * k6[i];
         }
-        ctx.eval(t + h, y1, k7)?;
+        ctx.eval(t_right, y1, k7)?;
         let k7 = &k7[..n];
         // The embedded error estimate, reusing `tmp`.
         for i in 0..n {
@@ -209,7 +215,7 @@ impl Stepper for Dopri5 {
             if last {
                 h = t_end - self.t;
             }
-            let err = match self.attempt(ctx, h) {
+            let err = match self.attempt(ctx, h, end_stage_time(self.t, h, last, t_end)) {
                 Ok(err) => err,
                 Err(f) if ctx.may_retry(&f) => {
                     self.rejected = true;
@@ -261,6 +267,15 @@ impl Stepper for Dopri5 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn resume<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+        // FSAL would reuse f from the left of the corner; the next step needs it from the right.
+        self.dense_ready = false;
+        self.h_last = 0.0;
+        self.x_prev.copy_from_slice(&self.x);
+        self.t_prev = self.t;
+        ctx.eval(self.t, &self.x, &mut self.k[0])
     }
 
     fn rollback(&mut self) {

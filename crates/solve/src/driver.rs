@@ -138,7 +138,8 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
         .start(&mut ctx, grid[0], x0)
         .and_then(|()| events.reset(&mut ctx, grid[0], x0));
     started.map_err(|f| fail(f, &stepper))?;
-    let (mut limit, mut refinements) = (t_end, 0);
+    let mut stop_times = StopTimes::new(rhs.stop_times(), grid[0], t_end);
+    let (mut limit, mut refinements) = (stop_times.next(), 0);
     let mut stop = StopReason::ReachedEnd;
     while stepper.t() < t_end {
         stepper
@@ -150,8 +151,11 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
         let Some(time) = crossing else {
             let t = stepper.t();
             out.emit_through(&mut stepper, t);
+            if stop_times.passed(t) && t < t_end {
+                stepper.resume(&mut ctx).map_err(|f| fail(f, &stepper))?;
+            }
             if t >= limit {
-                limit = t_end;
+                limit = stop_times.next();
             }
             continue;
         };
@@ -184,7 +188,8 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
             .start(&mut ctx, time, events.event_state())
             .and_then(|()| events.reset(&mut ctx, time, stepper.x()));
         restarted.map_err(|f| fail(f, &stepper))?;
-        (limit, refinements) = (t_end, 0);
+        stop_times.passed(time);
+        (limit, refinements) = (stop_times.next(), 0);
     }
     let (times, states) = out.finish();
     Ok(Trajectory {
@@ -192,9 +197,54 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
         times,
         states,
         events: records,
+        stops: stop_times.reached(),
         stop,
         stats: ctx.stats,
     })
+}
+
+/// The stop times inside `(t0, t_end)`, sorted, with the first not yet reached.
+struct StopTimes {
+    times: Vec<f64>,
+    next: usize,
+    t_end: f64,
+}
+
+impl StopTimes {
+    fn new(mut times: Vec<f64>, t0: f64, t_end: f64) -> Self {
+        times.retain(|&t| t > t0 && t < t_end);
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        Self {
+            times,
+            next: 0,
+            t_end,
+        }
+    }
+
+    /// The stop times reached so far.
+    fn reached(mut self) -> Vec<f64> {
+        self.times.truncate(self.next);
+        self.times
+    }
+
+    /// The first stop time not yet reached, or `t_end`.
+    fn next(&self) -> f64 {
+        self.times.get(self.next).copied().unwrap_or(self.t_end)
+    }
+
+    /// Marks every stop time up to `t` as reached; `true` when `t` is one of them (the
+    /// integrator has landed on it).
+    fn passed(&mut self, t: f64) -> bool {
+        let mut landed = false;
+        while let Some(&s) = self.times.get(self.next)
+            && s <= t
+        {
+            landed |= s == t;
+            self.next += 1;
+        }
+        landed
+    }
 }
 
 #[cfg(test)]
@@ -262,6 +312,71 @@ mod tests {
                 );
             }
             assert_eq!(traj.stop, StopReason::ReachedEnd);
+        }
+    }
+
+    /// `dx/dt` jumps from 1 to −2 at `t = 0.3` (an input step): with the jump declared as a stop
+    /// time every method is exact there (the pieces are polynomials of degree 1), and the
+    /// adaptive ones need fewer evaluations than when they have to find the jump themselves.
+    struct Jump {
+        declare: bool,
+    }
+
+    impl Rhs for Jump {
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn eval(&self, t: f64, _x: &[f64], dxdt: &mut [f64]) -> Result<(), crate::RhsError> {
+            dxdt[0] = if t < 0.3 { 1.0 } else { -2.0 };
+            Ok(())
+        }
+        fn stop_times(&self) -> Vec<f64> {
+            if self.declare {
+                // Out of the span, repeated and unsorted: all tolerated.
+                vec![2.5, 0.3, -1.0, 0.3]
+            } else {
+                Vec::new()
+            }
+        }
+    }
+
+    #[test]
+    fn steps_land_on_stop_times() {
+        let grid = uniform_grid(0.0, 1.0, 11);
+        let exact = |t: f64| if t < 0.3 { t } else { 0.3 - 2.0 * (t - 0.3) };
+        let cfg = Config::with_tolerances(1e-6, 1e-9);
+        for solver in [Solver::Rk4 { dt: 0.07 }, Solver::Dopri5, Solver::Stiff] {
+            let declared = solve(&Jump { declare: true }, &[0.0], &grid, solver, &cfg);
+            let undeclared = solve(&Jump { declare: false }, &[0.0], &grid, solver, &cfg);
+            let (Ok(declared), Ok(undeclared)) = (declared, undeclared) else {
+                panic!("{solver:?} failed");
+            };
+            assert_eq!(declared.stops, [0.3], "{solver:?}");
+            assert!(undeclared.stops.is_empty());
+            for (t, row) in declared.times.iter().zip(declared.rows()) {
+                assert!(
+                    (row[0] - exact(*t)).abs() < 1e-12,
+                    "{solver:?} at t = {t}: {} vs {}",
+                    row[0],
+                    exact(*t)
+                );
+            }
+            let worst = |traj: &Trajectory| {
+                traj.times
+                    .iter()
+                    .zip(traj.rows())
+                    .map(|(t, row)| (row[0] - exact(*t)).abs())
+                    .fold(0.0, f64::max)
+            };
+            assert!(worst(&undeclared) > 1e-9, "{solver:?}: the jump matters");
+            if solver != (Solver::Rk4 { dt: 0.07 }) {
+                assert!(
+                    declared.stats.rhs_calls < undeclared.stats.rhs_calls,
+                    "{solver:?}: {} vs {} evaluations",
+                    declared.stats.rhs_calls,
+                    undeclared.stats.rhs_calls
+                );
+            }
         }
     }
 }

@@ -35,6 +35,10 @@ pub struct Trajectory {
     pub states: Vec<f64>,
     /// Events in the order they happened.
     pub events: Vec<EventRecord>,
+    /// The [stop times](crate::Rhs::stop_times) inside the span that steps landed on, in
+    /// order (seconds).
+    #[serde(default)]
+    pub stops: Vec<f64>,
     /// Why the solve ended.
     pub stop: StopReason,
     /// Work counters.

@@ -114,6 +114,19 @@ pub trait Rhs {
         Ok(())
     }
 
+    /// Times known before the solve at which `f` is not smooth in `t`: the corners of a ramp
+    /// input, the jump of a step input (seconds; any order, repeats allowed). Empty by default.
+    ///
+    /// Every integrator lands a step exactly on each of these inside the solved span and then
+    /// refreshes what its next step would reuse (Dormand–Prince's first stage, Rodas4's
+    /// Jacobian), keeping its step size. A step across such a corner costs accuracy that no
+    /// step-size control recovers cheaply (the error test sees the corner as a large local
+    /// error and rejects steps around it); landing on it costs at most one evaluation.
+    /// Called once per solve.
+    fn stop_times(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// The names of the states, used in error messages and carried into the
     /// [`Trajectory`](crate::Trajectory). Called once per solve, never in the integration loop.
     fn state_names(&self) -> Vec<String> {
@@ -153,6 +166,9 @@ impl<R: Rhs + ?Sized> Rhs for &R {
     }
     fn events(&self, t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
         (**self).events(t, x, g)
+    }
+    fn stop_times(&self) -> Vec<f64> {
+        (**self).stop_times()
     }
     fn state_names(&self) -> Vec<String> {
         (**self).state_names()

@@ -7,7 +7,7 @@
 
 use crate::error::Failure;
 use crate::rhs::Rhs;
-use crate::stepper::{Ctx, Stepper};
+use crate::stepper::{Ctx, Stepper, end_stage_time};
 
 /// RK4 with its work vectors (allocated once per solve).
 pub(crate) struct Rk4 {
@@ -85,7 +85,7 @@ impl Stepper for Rk4 {
         for ((y, x), k) in tmp.iter_mut().zip(x).zip(k3.iter()) {
             *y = x + h * k;
         }
-        ctx.eval(target, tmp, k4)?;
+        ctx.eval(end_stage_time(t, h, target == t_end, t_end), tmp, k4)?;
         std::mem::swap(&mut self.x, &mut self.x_prev);
         let h6 = h / 6.0;
         for (i, y) in self.x.iter_mut().enumerate() {
@@ -107,6 +107,11 @@ impl Stepper for Rk4 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn resume<R: Rhs + ?Sized>(&mut self, _ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+        // Every RK4 step evaluates its first stage afresh.
+        Ok(())
     }
 
     fn rollback(&mut self) {

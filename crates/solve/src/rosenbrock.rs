@@ -19,7 +19,7 @@
 use crate::error::{Failure, Quantity, first_non_finite};
 use crate::linear::IterationMatrix;
 use crate::rhs::Rhs;
-use crate::stepper::{Ctx, Stepper};
+use crate::stepper::{Ctx, Stepper, end_stage_time};
 
 const GAMMA: f64 = 0.25;
 /// Stage times `c_i`.
@@ -318,6 +318,7 @@ impl Rodas4 {
         &mut self,
         ctx: &mut Ctx<'_, R>,
         h: f64,
+        t_right: f64,
     ) -> Result<Option<f64>, Failure> {
         let autonomous = ctx.rhs.is_autonomous();
         let (n, inv_h) = (self.n, 1.0 / h);
@@ -335,7 +336,12 @@ impl Rodas4 {
                         *y += a * u;
                     }
                 }
-                ctx.eval(self.t + C[i] * h, y, &mut self.dy)?;
+                let t_stage = if C[i] == 1.0 {
+                    t_right
+                } else {
+                    self.t + C[i] * h
+                };
+                ctx.eval(t_stage, y, &mut self.dy)?;
                 &self.dy[..n]
             };
             // The right-hand side f + h·γ_i·∂f/∂t + Σ (c_ij/h) u_j, then the solve in place.
@@ -445,7 +451,7 @@ impl Stepper for Rodas4 {
                 ctx.stats.sparse_factorisations += 1;
             }
             let err = if self.lu.factor_shifted(1.0 / (h * GAMMA), &self.jac) {
-                match self.stages(ctx, h) {
+                match self.stages(ctx, h, end_stage_time(self.t, h, last, t_end)) {
                     Ok(err) => err,
                     Err(f) if ctx.may_retry(&f) => {
                         self.rejected = true;
@@ -491,6 +497,16 @@ impl Stepper for Rodas4 {
 
     fn t_prev(&self) -> f64 {
         self.t_prev
+    }
+
+    fn resume<R: Rhs + ?Sized>(&mut self, _ctx: &mut Ctx<'_, R>) -> Result<(), Failure> {
+        // The next step re-evaluates f and the Jacobian at the current point.
+        self.jac_fresh = false;
+        self.dense_ready = false;
+        self.h_last = 0.0;
+        self.x_prev.copy_from_slice(&self.x);
+        self.t_prev = self.t;
+        Ok(())
     }
 
     fn rollback(&mut self) {

@@ -153,6 +153,18 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
     }
 }
 
+/// The time at which a step from `t` of size `h` evaluates its stages at the step's end.
+///
+/// A step that lands on its limit `t_end` (a stop time, an event, the end of the span) belongs
+/// to the interval left of it, so those stages see `f` just before `t_end`: at the largest
+/// float below it. Where `f` jumps at `t_end` (`step(t, t0, …)` is `to` from `t0` on), the
+/// step then integrates the branch it actually covers; where `f` is continuous it makes no
+/// difference.
+#[inline]
+pub(crate) fn end_stage_time(t: f64, h: f64, last: bool, t_end: f64) -> f64 {
+    if last { t_end.next_down() } else { t + h }
+}
+
 /// One integrator, driven step by step by the driver, which owns the output grid and the events.
 ///
 /// The stepper keeps the last accepted point `(t, x)` and the one before, `(t_prev, x_prev)`;
@@ -180,6 +192,11 @@ pub(crate) trait Stepper {
 
     /// Dense output: the state at `t` in `[t_prev, t]` into `out`.
     fn interpolate(&mut self, t: f64, out: &mut [f64]);
+
+    /// The right-hand side may change at the current point (a stop time: an input's step or
+    /// corner): refresh whatever the next step would reuse from the last one, keeping the step
+    /// size. Called after the output through the current point has been written.
+    fn resume<R: Rhs + ?Sized>(&mut self, ctx: &mut Ctx<'_, R>) -> Result<(), Failure>;
 
     /// Discards the last accepted step: back to `(t_prev, x_prev)`, ready to step again (the
     /// driver does this to land a step on an event instead of stepping across it).
