@@ -36,15 +36,17 @@ fn state_model(text: &str) -> algebra::StateModel {
 
 type HandRhs = fn(f64, &[f64], &[f64], &mut [f64]);
 
-/// The same equations by hand; `p` is `A, B, Im, K, Kf, Ps, V0, Ca` (the compiled model's
-/// parameter order, asserted below), `x` is `Xm_dot, Pa`.
+/// The same equations by hand, as one would write them for speed: the reciprocals of the
+/// inertia and the capacitance are computed once with the parameters, not divided by on every
+/// call. `p` is `A, B, Im, K, Kf, Ps, V0, Ca, 1/Im, 1/Ca` (the compiled model's parameter
+/// order, asserted below), `x` is `Xm_dot, Pa`.
 #[inline(never)]
 fn hand_written(t: f64, x: &[f64], p: &[f64], dxdt: &mut [f64]) {
-    let (a, im, k, kf, ps, ca) = (p[0], p[2], p[3], p[4], p[5], p[7]);
+    let (a, k, kf, ps, inv_im, inv_ca) = (p[0], p[3], p[4], p[5], p[8], p[9]);
     let (v, pa) = (x[0], x[1]);
     let xv = func::ramp(t, 0.01, 0.05, 0.0, 0.002);
-    dxdt[0] = (a * pa - kf * v) / im;
-    dxdt[1] = (k * xv * func::ssqrt(ps - pa) - a * v) / ca;
+    dxdt[0] = (a * pa - kf * v) * inv_im;
+    dxdt[1] = (k * xv * func::ssqrt(ps - pa) - a * v) * inv_ca;
 }
 
 fn points() -> Vec<(f64, [f64; 2])> {
@@ -66,7 +68,7 @@ fn rhs(c: &mut Criterion) {
     let jit = compiled(&model, Backend::Jit);
     assert_eq!(
         jit.parameter_names(),
-        ["A", "B", "Im", "K", "Kf", "Ps", "V0", "Ca"]
+        ["A", "B", "Im", "K", "Kf", "Ps", "V0", "Ca", "1/Im", "1/Ca"]
     );
     let interpreter = compiled(&model, Backend::Interpreter);
     let mut ws = jit.workspace();
@@ -168,6 +170,14 @@ impl solve::Rhs for JitRhs<'_> {
         Some(result.map_err(|e| solve::RhsError::new(e.to_string())))
     }
 
+    fn stop_times(&self) -> Vec<f64> {
+        let mut times = vec![0.0; self.model.n_stop_times()];
+        self.model
+            .stop_times(self.p, &mut times, &mut self.ws.borrow_mut())
+            .expect("lengths match");
+        times
+    }
+
     fn state_names(&self) -> Vec<String> {
         self.model.state_names().to_vec()
     }
@@ -175,7 +185,8 @@ impl solve::Rhs for JitRhs<'_> {
 
 /// One full simulation of the model: 0–0.5 s (the spool ramps over 10–60 ms; the 1.1 kHz
 /// hydraulic mode has decayed and the velocity settled by 0.5 s), rtol 1e-6, atol 1e-9, output
-/// every millisecond, from the model's initial state; ns per simulation.
+/// every millisecond, from the model's initial state; ns per simulation. Steps land on the
+/// spool ramp's corners (the compiled model's stop times), as in `hydrobond simulate`.
 fn full_simulation(c: &mut Criterion) {
     let model = state_model(MODEL);
     let jit = compiled(&model, Backend::Jit);

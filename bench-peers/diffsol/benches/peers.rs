@@ -235,11 +235,15 @@ fn summary(setup: &Setup) {
     let get =
         |rows: &[Row], m: Method| rows.iter().find(|r| r.method == m).map(|r| (r.time, r.acc));
     let (dopri, dopri_acc) = get(&jit_rows, Method::HydrobondDopri5).expect("row");
-    let (fastest, fastest_time, fastest_acc) = [Method::DiffsolTsit45, Method::DiffsolBdf]
-        .into_iter()
-        .filter_map(|m| get(&jit_rows, m).map(|(t, a)| (m, t, a)))
-        .min_by_key(|(_, t, _)| *t)
-        .expect("rows");
+    let (fastest, fastest_time, fastest_acc) = [
+        Method::DiffsolTsit45,
+        Method::DiffsolTsit45Stops,
+        Method::DiffsolBdf,
+    ]
+    .into_iter()
+    .filter_map(|m| get(&jit_rows, m).map(|(t, a)| (m, t, a)))
+    .min_by_key(|(_, t, _)| *t)
+    .expect("rows");
     let ratio = fastest_time.as_secs_f64() / dopri.as_secs_f64();
     println!(
         "\nratio (JIT RHS, rtol 1e-6): {} / hydrobond_dopri5 = {ratio:.2}× (target ≥ 3×: {}); \
@@ -257,6 +261,7 @@ fn summary(setup: &Setup) {
     for m in [
         Method::HydrobondStiff,
         Method::DiffsolTsit45,
+        Method::DiffsolTsit45Stops,
         Method::DiffsolBdf,
     ] {
         let (t, _) = get(&jit_rows, m).expect("row");
@@ -271,7 +276,13 @@ fn summary(setup: &Setup) {
     println!("\nwork–precision, JIT RHS (atol scaled with rtol, atol = 1e-3·rtol):");
     let sweep: Vec<(Method, f64)> = [1e-5, 1e-6, 5e-7, 2e-7, 1e-7, 1e-8]
         .into_iter()
-        .flat_map(|r| [(Method::HydrobondDopri5, r), (Method::DiffsolTsit45, r)])
+        .flat_map(|r| {
+            [
+                (Method::HydrobondDopri5, r),
+                (Method::DiffsolTsit45, r),
+                (Method::DiffsolTsit45Stops, r),
+            ]
+        })
         .chain(
             [1e-5, 1e-6, 1e-7]
                 .into_iter()

@@ -40,6 +40,9 @@ pub struct Setup {
     pub x0: Vec<f64>,
     /// Output grid.
     pub grid: Vec<f64>,
+    /// The model's stop times (the spool ramp's corners, 10 and 60 ms), from
+    /// `CompiledModel::stop_times`.
+    pub stops: Vec<f64>,
 }
 
 impl Setup {
@@ -59,7 +62,18 @@ impl Setup {
             .expect("prelude");
         let x0 = model.initial_state().to_vec();
         let grid = solve::uniform_grid(0.0, T_END, POINTS);
-        Self { model, p, x0, grid }
+        let mut stops = vec![0.0; model.n_stop_times()];
+        model
+            .stop_times(&p, &mut stops, &mut ws)
+            .expect("stop times");
+        assert_eq!(stops, [0.01, 0.01 + 0.05]);
+        Self {
+            model,
+            p,
+            x0,
+            grid,
+            stops,
+        }
     }
 
     /// A parameter of `p` by name.
@@ -144,9 +158,10 @@ impl Equations for Jit<'_> {
     }
 }
 
-/// The same equations written by hand (parameter indices looked up once by name).
+/// The same equations written by hand (parameter indices looked up once by name), multiplying
+/// by the reciprocals `1/Im` and `1/Ca` that the prelude computes, as the compiled model does.
 pub struct Hand {
-    /// Indices of `A, Im, K, Kf, Ps, Ca` in `p`.
+    /// Indices of `A, 1/Im, K, Kf, Ps, 1/Ca` in `p`.
     idx: [usize; 6],
     counters: Counters,
 }
@@ -156,7 +171,7 @@ impl Hand {
     pub fn new(setup: &Setup) -> Self {
         let i = |n: &str| setup.model.parameter_index(n).expect("parameter exists");
         Self {
-            idx: [i("A"), i("Im"), i("K"), i("Kf"), i("Ps"), i("Ca")],
+            idx: [i("A"), i("1/Im"), i("K"), i("Kf"), i("Ps"), i("1/Ca")],
             counters: Counters::default(),
         }
     }
@@ -172,18 +187,18 @@ impl Equations for Hand {
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], p: &[f64], dxdt: &mut [f64]) {
         self.counters.rhs.set(self.counters.rhs.get() + 1);
-        let [a, im, k, kf, ps, ca] = self.idx.map(|i| p[i]);
+        let [a, inv_im, k, kf, ps, inv_ca] = self.idx.map(|i| p[i]);
         let (v, pa) = (x[0], x[1]);
-        dxdt[0] = (a * pa - kf * v) / im;
-        dxdt[1] = (k * spool(t) * expr::func::ssqrt(ps - pa) - a * v) / ca;
+        dxdt[0] = (a * pa - kf * v) * inv_im;
+        dxdt[1] = (k * spool(t) * expr::func::ssqrt(ps - pa) - a * v) * inv_ca;
     }
 
     #[inline]
     fn jacobian(&self, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]) {
         self.counters.jac.set(self.counters.jac.get() + 1);
-        let [a, im, k, kf, ps, ca] = self.idx.map(|i| p[i]);
+        let [a, inv_im, k, kf, ps, inv_ca] = self.idx.map(|i| p[i]);
         let dq = -k * spool(t) / (2.0 * (ps - x[1]).abs().sqrt());
-        jac.copy_from_slice(&[-kf / im, a / im, -a / ca, dq / ca]);
+        jac.copy_from_slice(&[-kf * inv_im, a * inv_im, -a * inv_ca, dq * inv_ca]);
     }
 
     fn counters(&self) -> &Counters {
@@ -195,6 +210,7 @@ impl Equations for Hand {
 struct AsRhs<'e, E> {
     eq: &'e E,
     p: &'e [f64],
+    stops: &'e [f64],
 }
 
 impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
@@ -212,6 +228,10 @@ impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
         self.eq.jacobian(t, x, self.p, jac);
         Some(Ok(()))
     }
+
+    fn stop_times(&self) -> Vec<f64> {
+        self.stops.to_vec()
+    }
 }
 
 /// The integrators compared.
@@ -225,14 +245,18 @@ pub enum Method {
     DiffsolTsit45,
     /// diffsol variable-order BDF (NDF) with nalgebra's dense LU.
     DiffsolBdf,
+    /// diffsol Tsit45 told about the spool ramp's corners: `solve_dense` on the grid split at
+    /// them, so diffsol's stop time lands a step on each (as hydrobond's stop times do).
+    DiffsolTsit45Stops,
 }
 
 impl Method {
-    /// All four, in table order.
-    pub const ALL: [Method; 4] = [
+    /// All of them, in table order.
+    pub const ALL: [Method; 5] = [
         Method::HydrobondDopri5,
         Method::HydrobondStiff,
         Method::DiffsolTsit45,
+        Method::DiffsolTsit45Stops,
         Method::DiffsolBdf,
     ];
 
@@ -243,6 +267,7 @@ impl Method {
             Method::HydrobondStiff => "hydrobond_stiff",
             Method::DiffsolTsit45 => "diffsol_tsit45",
             Method::DiffsolBdf => "diffsol_bdf",
+            Method::DiffsolTsit45Stops => "diffsol_tsit45_stops",
         }
     }
 }
@@ -305,7 +330,11 @@ pub fn prepare<'a, E: Equations>(
             Prepared {
                 run: Box::new(move || {
                     eq.counters().reset();
-                    let rhs = AsRhs { eq, p: &setup.p };
+                    let rhs = AsRhs {
+                        eq,
+                        p: &setup.p,
+                        stops: &setup.stops,
+                    };
                     let traj = solve::solve(&rhs, &setup.x0, &setup.grid, solver, &config)
                         .unwrap_or_else(|e| panic!("{}: {e}", method.name()));
                     debug_assert_eq!(traj.stats.rhs_calls, eq.counters().rhs.get());
@@ -319,7 +348,7 @@ pub fn prepare<'a, E: Equations>(
                 }),
             }
         }
-        Method::DiffsolTsit45 | Method::DiffsolBdf => {
+        Method::DiffsolTsit45 | Method::DiffsolBdf | Method::DiffsolTsit45Stops => {
             diffsol_prepared(setup, eq, method, rtol, atol)
         }
     }
@@ -358,6 +387,17 @@ fn diffsol_prepared<'a, E: Equations>(
     let mut problem = problem.build().expect("diffsol problem builds");
     problem.ode_options.max_number_timesteps = 10_000_000;
     let grid: &'a [f64] = &setup.grid;
+    // Grid indices where the pieces between stop times end (the corners lie on the grid).
+    let mut pieces: Vec<usize> = setup
+        .stops
+        .iter()
+        .map(|&s| {
+            grid.iter()
+                .position(|&t| (t - s).abs() < 1e-12)
+                .expect("the corners are grid times")
+        })
+        .collect();
+    pieces.push(grid.len() - 1);
     Prepared {
         run: Box::new(move || {
             eq.counters().reset();
@@ -367,6 +407,32 @@ fn diffsol_prepared<'a, E: Equations>(
                     let (ys, stop) = s.solve_dense(grid).expect("tsit45 solves");
                     assert!(matches!(stop, OdeSolverStopReason::TstopReached));
                     (ys, s.get_statistics().clone())
+                }
+                Method::DiffsolTsit45Stops => {
+                    // One solve_dense per piece between corners; each continues from the
+                    // solver's current state and sets the stop time to the piece's end.
+                    let mut s = problem.tsit45().expect("tsit45 starts");
+                    let mut ys = Vec::with_capacity(grid.len() * n);
+                    let mut from = 0;
+                    for &end in pieces.iter() {
+                        let (piece, stop) = s.solve_dense(&grid[from..=end]).expect("solves");
+                        assert!(matches!(stop, OdeSolverStopReason::TstopReached));
+                        let skip = usize::from(from > 0);
+                        for j in skip..piece.ncols() {
+                            for i in 0..n {
+                                ys.push(piece.get_index(i, j));
+                            }
+                        }
+                        from = end;
+                    }
+                    let stats = s.get_statistics().clone();
+                    return Run {
+                        states: ys,
+                        rhs_calls: eq.counters().rhs.get(),
+                        jac_calls: eq.counters().jac.get(),
+                        steps: stats.number_of_steps as u64,
+                        rejected: stats.number_of_error_test_failures as u64,
+                    };
                 }
                 _ => {
                     let mut s = problem.bdf::<NalgebraLU<f64>>().expect("bdf starts");

@@ -90,6 +90,7 @@
 mod error;
 #[cfg(test)]
 mod fixtures;
+mod hoist;
 mod interp;
 mod jit;
 mod layout;

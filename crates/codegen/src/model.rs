@@ -22,6 +22,15 @@ pub struct ModelConfig {
     pub outputs: Option<Vec<String>>,
     /// The Newton iteration on implicit blocks.
     pub newton: NewtonConfig,
+    /// Keep divisions by parameters as divisions. By default (`false`) a division by an
+    /// expression of parameters only, `(A·Pa − Kf·v)/Im`, becomes a multiplication by a derived
+    /// parameter `1/Im` computed once in the prelude (and listed among the
+    /// [parameter names](CompiledModel::parameter_names)): a division's latency sits on the
+    /// critical path of every explicit integration step. The product may differ from the
+    /// quotient in the last bit; set this to get results bit-identical to evaluating the
+    /// model's expressions.
+    #[serde(default)]
+    pub keep_divisions: bool,
 }
 
 impl ModelConfig {
@@ -73,11 +82,12 @@ impl ModelConfig {
 /// #     pool,
 /// # };
 /// let compiled = CompiledModel::new(&model, &ModelConfig::default())?;
-/// assert_eq!(compiled.parameter_names(), ["R", "C", "tau"]);
+/// // `1/tau` is hoisted out of the RHS (see `ModelConfig::keep_divisions`).
+/// assert_eq!(compiled.parameter_names(), ["R", "C", "tau", "1/tau"]);
 /// let mut ws = compiled.workspace();
-/// let mut p = [0.0; 3];
+/// let mut p = [0.0; 4];
 /// compiled.prelude(&[2.0, 0.5], &mut p, &mut ws)?;
-/// assert_eq!(p, [2.0, 0.5, 1.0]);
+/// assert_eq!(p, [2.0, 0.5, 1.0, 1.0]);
 /// let (mut dxdt, mut jac) = ([0.0], [0.0]);
 /// compiled.rhs(1.5, &[1.0], &p, &mut dxdt, &mut ws)?;
 /// compiled.jacobian(1.5, &[1.0], &p, &mut jac, &mut ws)?;
@@ -178,6 +188,12 @@ impl CompiledModel {
     /// is unavailable (choose [`Backend::Interpreter`] then).
     pub fn new(model: &StateModel, config: &ModelConfig) -> Result<CompiledModel, CodegenError> {
         validate(model)?;
+        let hoisted = if config.keep_divisions {
+            None
+        } else {
+            crate::hoist::reciprocals(model)
+        };
+        let model = hoisted.as_ref().unwrap_or(model);
         let names = Names::new(model)?;
         let mut pool = Cow::Borrowed(&model.pool);
         let sensitivity_roots = if model.implicit.is_empty() {

@@ -7,8 +7,14 @@ use expr::func;
 
 const BACKENDS: [Backend; 2] = [Backend::Jit, Backend::Interpreter];
 
+/// Compiled with divisions kept, so that results compare bit for bit with the equations
+/// written out by hand (`reciprocals_of_parameters_are_hoisted` covers the default).
 fn compiled(model: &StateModel, backend: Backend) -> CompiledModel {
-    CompiledModel::new(model, &ModelConfig::with_backend(backend)).expect("the fixture compiles")
+    let config = ModelConfig {
+        keep_divisions: true,
+        ..ModelConfig::with_backend(backend)
+    };
+    CompiledModel::new(model, &config).expect("the fixture compiles")
 }
 
 fn parameters(m: &CompiledModel, ws: &mut Workspace) -> Vec<f64> {
@@ -518,5 +524,37 @@ fn time_switches_are_stop_times_and_state_switches_are_events() {
             .expect("lengths match");
         assert_eq!(g, [3e6 - 14e6]);
         assert!(m.stop_times(&p, &mut [0.0; 3], &mut ws).is_err());
+    }
+}
+
+#[test]
+fn reciprocals_of_parameters_are_hoisted() {
+    let model = fixtures::valve_cylinder();
+    for backend in BACKENDS {
+        let m = CompiledModel::new(&model, &ModelConfig::with_backend(backend))
+            .expect("the fixture compiles");
+        let exact = compiled(&model, backend);
+        // `/Ca` and `/Im` in the RHS wait for the state; `A/Im` in the Jacobian does not.
+        assert_eq!(
+            m.parameter_names()[exact.parameter_names().len()..],
+            ["1/Ca", "1/Im"]
+        );
+        let mut ws = m.workspace();
+        let p = parameters(&m, &mut ws);
+        assert_eq!(p[8..], [1.0 / p[7], 1.0 / p[6]]);
+        let mut ws_exact = exact.workspace();
+        let p_exact = parameters(&exact, &mut ws_exact);
+        for (t, x) in [(0.03, [5e6, 0.2, 0.01]), (0.5, [1.5e7, -0.1, 0.3])] {
+            let (mut fast, mut slow) = ([0.0; 3], [0.0; 3]);
+            m.rhs(t, &x, &p, &mut fast, &mut ws).expect("lengths match");
+            exact
+                .rhs(t, &x, &p_exact, &mut slow, &mut ws_exact)
+                .expect("lengths match");
+            for (a, b) in fast.iter().zip(&slow) {
+                // a·(1/c) against a/c: at most a couple of units in the last place.
+                assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "{a} vs {b}");
+            }
+            assert_ne!(fast, [0.0; 3]);
+        }
     }
 }

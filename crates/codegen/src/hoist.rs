@@ -1,0 +1,139 @@
+//! Reciprocal hoisting: a division by an expression of parameters only becomes a
+//! multiplication by its reciprocal, computed once per parameter set in the prelude.
+//!
+//! Hydraulic state equations divide by capacitances and inertances on every evaluation
+//! (`dPa/dt = (Qin − A·v)/Ca`, `dv/dt = (A·Pa − Kf·v)/Im`). A division waits for its numerator
+//! and costs 13–20 cycles of latency against 4 for a multiplication, and in an explicit
+//! Runge–Kutta method each stage waits for the previous stage's derivatives, so the division
+//! sits on the critical path of the whole integration. Measured on the valve–cylinder model
+//! (`bench-peers/diffsol`, hand-written RHS with and without reciprocals): 79.1 against 72.5 µs
+//! per simulation. The product `a·(1/b)` can differ from `a/b` by one unit in the last place,
+//! which [`ModelConfig::keep_divisions`](crate::ModelConfig::keep_divisions) turns off.
+
+use algebra::{Definition, StateModel};
+use expr::{BinaryOp, ExprId, ExprPool, Node};
+use std::collections::{BTreeSet, HashMap};
+
+/// `model` with every division by a non-constant expression of parameters only rewritten as a
+/// multiplication by a derived parameter named `1/<denominator>` (appended to the prelude).
+/// Divisions whose numerator is also free of time and state (`A/Im` in a Jacobian) are left
+/// alone: they do not wait on anything. `None` when there is nothing to hoist.
+pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
+    let mut pool = model.pool.clone();
+    let invariant_names: BTreeSet<&str> = model
+        .parameters
+        .iter()
+        .map(|p| p.name.as_str())
+        .chain(model.prelude.iter().map(|d| d.name.as_str()))
+        .collect();
+    let mut roots: Vec<ExprId> = Vec::new();
+    roots.extend(model.inputs.iter().map(|d| d.value));
+    roots.extend(model.outputs.iter().map(|o| o.value));
+    roots.extend(&model.rhs);
+    roots.extend(&model.jacobian.values);
+    roots.extend(&model.unknown_jacobian.values);
+    for block in &model.implicit {
+        roots.extend(&block.residuals);
+        roots.extend(&block.jacobian.values);
+        roots.extend(&block.state_jacobian.values);
+    }
+    roots.extend(model.events.iter().map(|e| e.value));
+
+    let order = pool.reachable(&roots);
+    let mut invariant: HashMap<ExprId, bool> = HashMap::with_capacity(order.len());
+    let mut new_id: HashMap<ExprId, ExprId> = HashMap::with_capacity(order.len());
+    let mut hoisted: Vec<Definition> = Vec::new();
+    let mut hoisted_names: HashMap<String, ExprId> = HashMap::new();
+    for id in order {
+        let node = pool.node(id).clone();
+        let is_invariant = match &node {
+            Node::Const(_) => true,
+            Node::Var(name) => invariant_names.contains(name.as_str()),
+            other => {
+                let mut all = true;
+                other.map_children(|c| {
+                    all &= invariant.get(&c).copied().unwrap_or(false);
+                    c
+                });
+                all
+            }
+        };
+        invariant.insert(id, is_invariant);
+        let rebuilt = match node {
+            Node::Binary(BinaryOp::Div, a, b)
+                if invariant[&b] && pool.const_value(b).is_none() && !is_invariant =>
+            {
+                let denominator = pool.display(b).to_string();
+                let name = if pool.var_name(b).is_some() {
+                    format!("1/{denominator}")
+                } else {
+                    format!("1/({denominator})")
+                };
+                let reciprocal = hoist(&mut pool, &mut hoisted, &mut hoisted_names, name, |p| {
+                    let one = p.num(1.0);
+                    p.div(one, b)
+                });
+                let a = new_id.get(&a).copied().unwrap_or(a);
+                pool.mul(a, reciprocal)
+            }
+            other => {
+                let rebuilt = other.map_children(|c| new_id.get(&c).copied().unwrap_or(c));
+                pool.intern(rebuilt)
+            }
+        };
+        new_id.insert(id, rebuilt);
+    }
+    if hoisted.is_empty() {
+        return None;
+    }
+    let map = |id: &ExprId| new_id.get(id).copied().unwrap_or(*id);
+    let mut out = model.clone();
+    out.pool = pool;
+    out.prelude.extend(hoisted);
+    for d in &mut out.inputs {
+        d.value = map(&d.value);
+    }
+    for o in &mut out.outputs {
+        o.value = map(&o.value);
+    }
+    out.rhs.iter_mut().for_each(|r| *r = map(r));
+    out.jacobian.values.iter_mut().for_each(|r| *r = map(r));
+    out.unknown_jacobian
+        .values
+        .iter_mut()
+        .for_each(|r| *r = map(r));
+    for block in &mut out.implicit {
+        block.residuals.iter_mut().for_each(|r| *r = map(r));
+        block.jacobian.values.iter_mut().for_each(|r| *r = map(r));
+        block
+            .state_jacobian
+            .values
+            .iter_mut()
+            .for_each(|r| *r = map(r));
+    }
+    for e in &mut out.events {
+        e.value = map(&e.value);
+    }
+    Some(out)
+}
+
+/// The variable of the derived parameter `name`, defined by `value` the first time it is asked for.
+fn hoist(
+    pool: &mut ExprPool,
+    hoisted: &mut Vec<Definition>,
+    names: &mut HashMap<String, ExprId>,
+    name: String,
+    value: impl FnOnce(&mut ExprPool) -> ExprId,
+) -> ExprId {
+    if let Some(&var) = names.get(&name) {
+        return var;
+    }
+    let value = value(pool);
+    let var = pool.var(&name);
+    hoisted.push(Definition {
+        name: name.clone(),
+        value,
+    });
+    names.insert(name, var);
+    var
+}
