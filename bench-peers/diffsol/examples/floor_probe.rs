@@ -64,13 +64,13 @@ fn run(p: &[f64; 6], x0: [f64; 2], grid: &[f64], out: &mut Vec<f64>, stops: &[f6
             sum += (e / sk) * (e / sk);
         }
         let err = (sum / 2.0).sqrt();
-        let fac11 = fast_pow(err, 0.17);
+        let fac11 = err.powf(0.17);
         if err > 1.0 {
             rejected = true;
             h_next = h / 5.0f64.min(fac11 / 0.9);
             continue;
         }
-        let fac = (fac11 / fast_pow(facold, 0.04) / 0.9).clamp(0.1, 5.0);
+        let fac = (fac11 / facold.powf(0.04) / 0.9).clamp(0.1, 5.0);
         h_next = h / fac;
         facold = err.max(1e-4);
         if rejected {
@@ -97,9 +97,6 @@ fn run(p: &[f64; 6], x0: [f64; 2], grid: &[f64], out: &mut Vec<f64>, stops: &[f6
             }
             gi += 1;
         }
-        if std::env::var("TRACE").is_ok() {
-            eprintln!("{t:.6} {h:.3e} {err:.3}");
-        }
         t = t_new;
         x = y1;
         k1 = k7;
@@ -110,35 +107,7 @@ fn run(p: &[f64; 6], x0: [f64; 2], grid: &[f64], out: &mut Vec<f64>, stops: &[f6
     calls
 }
 
-/// `x^y` for positive finite x, to about 1e-4 relative: log2 from the exponent bits and a cubic
-/// on the mantissa, exp2 by splitting into integer and fractional parts.
-#[inline(always)]
-fn fast_pow(x: f64, y: f64) -> f64 {
-    if !(x > 1e-300 && x < 1e300) {
-        return x.powf(y);
-    }
-    let bits = x.to_bits();
-    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000); // [1,2)
-    let u = m - 1.0;
-    let log2m = u
-        * (1.4425449
-            + u * (-0.7181452
-                + u * (0.4575485 + u * (-0.2779042 + u * 0.121797 - 0.0258411 * u * u))));
-    let l = (e as f64 + log2m) * y;
-    let fl = l.floor();
-    let fr = l - fl;
-    let p = 1.0
-        + fr * (0.6931472
-            + fr * (0.2402265 + fr * (0.0555041 + fr * (0.0096181 + fr * 0.0013333))));
-    f64::from_bits(p.to_bits().wrapping_add(((fl as i64) << 52) as u64))
-}
-
 fn main() {
-    for x in [1e-6, 0.01, 0.3, 0.99, 1.0, 1.5, 7.0, 1e5] {
-        let (a, b) = (fast_pow(x, 0.17), x.powf(0.17));
-        println!("{x}: {:.2e}", (a - b).abs() / b);
-    }
     let setup = Setup::new();
     let reference = reference(&setup);
     let q = |n: &str| setup.param(n);
