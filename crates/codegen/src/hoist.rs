@@ -19,7 +19,6 @@ use std::collections::{BTreeSet, HashMap};
 /// Divisions whose numerator is also free of time and state (`A/Im` in a Jacobian) are left
 /// alone: they do not wait on anything. `None` when there is nothing to hoist.
 pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
-    let mut pool = model.pool.clone();
     let invariant_names: BTreeSet<&str> = model
         .parameters
         .iter()
@@ -39,29 +38,46 @@ pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
     }
     roots.extend(model.events.iter().map(|e| e.value));
 
-    let order = pool.reachable(&roots);
-    let mut invariant: HashMap<ExprId, bool> = HashMap::with_capacity(order.len());
-    let mut new_id: HashMap<ExprId, ExprId> = HashMap::with_capacity(order.len());
-    let mut hoisted: Vec<Definition> = Vec::new();
-    let mut hoisted_names: HashMap<String, ExprId> = HashMap::new();
-    for id in order {
-        let node = pool.node(id).clone();
-        let is_invariant = match &node {
+    // First, read-only: which nodes are free of time, states, inputs and unknowns, and whether
+    // any division waits on a varying numerator for an invariant denominator. Only then is the
+    // pool cloned (compile time: most of this pass is the clone).
+    let order = model.pool.reachable(&roots);
+    let mut invariant = vec![false; model.pool.len()];
+    let mut candidates = 0;
+    for &id in &order {
+        let node = model.pool.node(id);
+        invariant[id.index()] = match node {
             Node::Const(_) => true,
             Node::Var(name) => invariant_names.contains(name.as_str()),
             other => {
                 let mut all = true;
                 other.map_children(|c| {
-                    all &= invariant.get(&c).copied().unwrap_or(false);
+                    all &= invariant[c.index()];
                     c
                 });
                 all
             }
         };
-        invariant.insert(id, is_invariant);
+        if is_candidate(&model.pool, node, &invariant, id) {
+            candidates += 1;
+        }
+    }
+    if candidates == 0 {
+        return None;
+    }
+
+    let mut pool = model.pool.clone();
+    let mut new_id: Vec<ExprId> = (0..model.pool.len() as u32).map(ExprId).collect();
+    let mut hoisted: Vec<Definition> = Vec::new();
+    let mut hoisted_names: HashMap<String, ExprId> = HashMap::new();
+    for &id in &order {
+        let node = pool.node(id).clone();
+        if matches!(node, Node::Const(_) | Node::Var(_)) {
+            continue;
+        }
         let rebuilt = match node {
             Node::Binary(BinaryOp::Div, a, b)
-                if invariant[&b] && pool.const_value(b).is_none() && !is_invariant =>
+                if is_candidate(&pool, pool.node(id), &invariant, id) =>
             {
                 let denominator = pool.display(b).to_string();
                 let name = if pool.var_name(b).is_some() {
@@ -73,22 +89,40 @@ pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
                     let one = p.num(1.0);
                     p.div(one, b)
                 });
-                let a = new_id.get(&a).copied().unwrap_or(a);
+                let a = new_id[a.index()];
                 pool.mul(a, reciprocal)
             }
             other => {
-                let rebuilt = other.map_children(|c| new_id.get(&c).copied().unwrap_or(c));
-                pool.intern(rebuilt)
+                let mut changed = false;
+                let rebuilt = other.map_children(|c| {
+                    let new = new_id[c.index()];
+                    changed |= new != c;
+                    new
+                });
+                // An untouched subtree keeps its id (no re-interning, no hashing).
+                if changed { pool.intern(rebuilt) } else { id }
             }
         };
-        new_id.insert(id, rebuilt);
+        new_id[id.index()] = rebuilt;
     }
-    if hoisted.is_empty() {
-        return None;
-    }
-    let map = |id: &ExprId| new_id.get(id).copied().unwrap_or(*id);
-    let mut out = model.clone();
-    out.pool = pool;
+    let map = |id: &ExprId| new_id[id.index()];
+    // Field by field, so that the pool (most of a model) is not cloned a second time.
+    let mut out = StateModel {
+        pool,
+        states: model.states.clone(),
+        inputs: model.inputs.clone(),
+        parameters: model.parameters.clone(),
+        prelude: model.prelude.clone(),
+        outputs: model.outputs.clone(),
+        rhs: model.rhs.clone(),
+        jacobian: model.jacobian.clone(),
+        unknown_jacobian: model.unknown_jacobian.clone(),
+        implicit: model.implicit.clone(),
+        execution_order: model.execution_order.clone(),
+        algebraic_loops: model.algebraic_loops.clone(),
+        eliminations: model.eliminations.clone(),
+        events: model.events.clone(),
+    };
     out.prelude.extend(hoisted);
     for d in &mut out.inputs {
         d.value = map(&d.value);
@@ -115,6 +149,17 @@ pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
         e.value = map(&e.value);
     }
     Some(out)
+}
+
+/// A division `a/b` whose numerator varies and whose denominator is a non-constant expression
+/// of parameters only.
+fn is_candidate(pool: &ExprPool, node: &Node, invariant: &[bool], id: ExprId) -> bool {
+    match node {
+        Node::Binary(BinaryOp::Div, _, b) => {
+            !invariant[id.index()] && invariant[b.index()] && pool.const_value(*b).is_none()
+        }
+        _ => false,
+    }
 }
 
 /// The variable of the derived parameter `name`, defined by `value` the first time it is asked for.

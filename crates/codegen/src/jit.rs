@@ -55,7 +55,9 @@ impl OptLevel {
 /// Compiled machine code for a list of tapes, and everything it points into.
 pub(crate) struct JitProgram {
     /// One entry point per tape, in order.
-    pub(crate) functions: Vec<RawFn>,
+    /// One entry per tape; `None` for a tape with no outputs (nothing to run, so nothing is
+    /// compiled: each function costs Cranelift time, and models often have no events).
+    pub(crate) functions: Vec<Option<RawFn>>,
     /// The module owning the code pages (declared before the tables, so the code is freed
     /// before the data it reads). Never locked: the mutex only makes the owner `Sync`
     /// (`JITModule` holds a `RefCell`), since nothing touches the module after compilation.
@@ -111,6 +113,10 @@ pub(crate) fn compile(
     let mut imports: HashMap<Import, FuncId> = HashMap::new();
     let signature = entry_signature(module);
     for (index, tape) in tapes.iter().enumerate() {
+        if tape.outputs.is_empty() {
+            ids.push(None);
+            continue;
+        }
         let table_addresses: Vec<i64> = tables[next_table..next_table + tape.tables.len()]
             .iter()
             .map(|table| table as *const Table as i64)
@@ -143,7 +149,7 @@ pub(crate) fn compile(
             .define_function(id, &mut ctx)
             .map_err(cranelift_error)?;
         module.clear_context(&mut ctx);
-        ids.push(id);
+        ids.push(Some(id));
     }
     check_imports(module)?;
     module
@@ -155,10 +161,10 @@ pub(crate) fn compile(
     let functions = ids
         .iter()
         .map(|&id| {
-            let code = module.get_finalized_function(id);
+            let code = module.get_finalized_function(id?);
             // SAFETY: `code` is the finalised entry of a function defined with
             // `entry_signature`, the C ABI of `RawFn` on this host.
-            unsafe { std::mem::transmute::<*const u8, RawFn>(code) }
+            Some(unsafe { std::mem::transmute::<*const u8, RawFn>(code) })
         })
         .collect();
     Ok(JitProgram {

@@ -142,7 +142,7 @@ impl<'p> ProgramBuilder<'p> {
                     tape.n_unknowns,
                     tape.n_out,
                 ],
-                code: jit.as_ref().map(|program| program.functions[i]),
+                code: jit.as_ref().and_then(|program| program.functions[i]),
             })
             .collect();
         let scratch_len = self.tapes.iter().map(|t| t.ops.len()).max().unwrap_or(0);
@@ -160,7 +160,8 @@ impl<'p> ProgramBuilder<'p> {
 struct Entry {
     /// `x`, `p`, `z`, `out`.
     lengths: [usize; 4],
-    /// The entry point, `None` for the interpreter.
+    /// The entry point, `None` for the interpreter (and for a function without outputs, which
+    /// the interpreter runs as the no-op it is).
     code: Option<RawFn>,
 }
 

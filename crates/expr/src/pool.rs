@@ -3,7 +3,7 @@
 use crate::node::{BinaryOp, CmpOp, ExprId, Func, Node, TableId, canonical_bits};
 use crate::table::{Table, TableError};
 use serde::{Deserialize, Serialize};
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 /// A hash-consed store of expressions: structurally equal expressions share one [`ExprId`].
 ///
@@ -400,7 +400,8 @@ impl ExprPool {
         roots: &[ExprId],
         stop: impl Fn(ExprId) -> bool,
     ) -> Vec<ExprId> {
-        let mut seen: HashSet<ExprId> = HashSet::new();
+        // Ids are small dense integers: SipHash (std's default) costs more than the walk.
+        let mut seen: rustc_hash::FxHashSet<ExprId> = rustc_hash::FxHashSet::default();
         let mut stack: Vec<ExprId> = roots.to_vec();
         let mut out = Vec::new();
         while let Some(id) = stack.pop() {
