@@ -198,3 +198,30 @@ fn relief_valve_cracks_at_the_analytic_time() {
         );
     }
 }
+
+/// The strict orifice law `ssqrt(Pv)/Rv` at rest: the stiff method meets the infinite slope at
+/// `Pv = 0`, takes that Jacobian by differences, and agrees with the explicit method.
+#[test]
+fn stiff_method_starts_the_strict_orifice_law_from_rest() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/diagnostics/algebraic_loop.hbm");
+    let derived = hydrobond::derive_file(&path).expect("the example derives");
+    let run = |solver| {
+        let config = SimulationConfig {
+            t_end: 0.05,
+            points: 51,
+            solver,
+            ..SimulationConfig::default()
+        };
+        simulate(&derived, &config).expect("simulates")
+    };
+    let stiff = run(hydrobond::solve::Solver::Stiff);
+    let explicit = run(hydrobond::solve::Solver::Dopri5);
+    assert!(stiff.trajectory.stats.difference_fallbacks >= 1);
+    let (a, b) = (stiff.column("Pv").unwrap(), explicit.column("Pv").unwrap());
+    let peak = b.iter().cloned().fold(0.0, f64::max);
+    assert!(peak > 1e6, "the valve pressure builds up: {peak}");
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-4 * peak, "{x} vs {y}");
+    }
+}

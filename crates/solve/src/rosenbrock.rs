@@ -227,12 +227,30 @@ impl Rodas4 {
             }
             Some(Ok(())) => {
                 if let Some((k, value)) = first_non_finite(&self.jac) {
-                    let (row, col) = self.entry(k);
-                    return Err(Failure::NonFinite {
-                        t,
-                        quantity: Quantity::Jacobian(row, col),
-                        value,
-                    });
+                    // An infinite slope at this very point (the strict orifice law at ΔP = 0,
+                    // typically at rest at t = 0): the differences across it are finite, and the
+                    // step-size control judges the result. Not for NaN (0/0 is a modelling
+                    // error to report), and only where the dense path has difference code; the
+                    // sparse path has none and stops.
+                    if value.is_nan() || self.jac.iter().any(|v| v.is_nan()) || self.lu.is_sparse()
+                    {
+                        let (row, col) = self.entry(k);
+                        return Err(Failure::NonFinite {
+                            t,
+                            quantity: Quantity::Jacobian(row, col),
+                            value,
+                        });
+                    }
+                    ctx.stats.difference_fallbacks += 1;
+                    self.difference_jacobian(ctx)?;
+                    if let Some((k, value)) = first_non_finite(&self.jac) {
+                        let (row, col) = self.entry(k);
+                        return Err(Failure::NonFinite {
+                            t,
+                            quantity: Quantity::Jacobian(row, col),
+                            value,
+                        });
+                    }
                 }
             }
             None => self.difference_jacobian(ctx)?,

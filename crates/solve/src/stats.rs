@@ -10,6 +10,11 @@ pub struct Stats {
     pub rhs_calls: u64,
     /// Jacobian evaluations (analytic, or by finite differences when the RHS has none).
     pub jacobian_calls: u64,
+    /// Of [`jacobian_calls`](Self::jacobian_calls), those where the analytic (dense) Jacobian
+    /// had a non-finite entry and forward differences were used instead: a law with an infinite
+    /// slope at the current point, such as the strict orifice law `ssqrt(ΔP)` at `ΔP = 0`.
+    #[serde(default)]
+    pub difference_fallbacks: u64,
     /// LU factorisations of the stiff method's iteration matrix `I/(hγ) − J`.
     pub lu_factorisations: u64,
     /// Of [`lu_factorisations`](Self::lu_factorisations), those done by the sparse LU (faer, on

@@ -220,3 +220,40 @@ fn singular_iteration_matrix_halves_the_step() {
         "x stays at the equilibrium"
     );
 }
+
+/// `dP/dt = 1 − ssqrt(P)` from `P = 0`, with the analytic slope `−1/(2√|P|)`, which is −∞ at
+/// the start (the strict orifice law at rest).
+struct InfiniteSlopeAtRest;
+
+impl Rhs for InfiniteSlopeAtRest {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn eval(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        dx[0] = 1.0 - x[0].signum() * x[0].abs().sqrt();
+        Ok(())
+    }
+    fn jacobian(&self, _t: f64, x: &[f64], j: &mut [f64]) -> Option<Result<(), RhsError>> {
+        j[0] = -0.5 / x[0].abs().sqrt();
+        Some(Ok(()))
+    }
+}
+
+#[test]
+fn an_infinite_jacobian_entry_falls_back_to_differences() {
+    let grid = solve::uniform_grid(0.0, 3.0, 31);
+    let cfg = Config::with_tolerances(1e-8, 1e-10);
+    let stiff = solve(&InfiniteSlopeAtRest, &[0.0], &grid, Solver::Stiff, &cfg);
+    let explicit = solve(&InfiniteSlopeAtRest, &[0.0], &grid, Solver::Dopri5, &cfg);
+    let (Ok(stiff), Ok(explicit)) = (stiff, explicit) else {
+        panic!("both methods solve it");
+    };
+    assert!(stiff.stats.difference_fallbacks >= 1);
+    assert!(stiff.stats.difference_fallbacks < stiff.stats.jacobian_calls);
+    for (a, b) in stiff.rows().zip(explicit.rows()) {
+        assert!((a[0] - b[0]).abs() < 1e-6, "{} vs {}", a[0], b[0]);
+    }
+    // P rises towards the balance 1 = √P.
+    let last = stiff.final_state().unwrap()[0];
+    assert!(last > 0.5 && last < 1.0, "{last}");
+}
