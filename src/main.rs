@@ -313,13 +313,15 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
     }
     let s = &sim.trajectory.stats;
     print(&format!(
-        "simulated {} s: {} output rows, {} steps ({} rejected), {} RHS calls, {} events\n",
+        "simulated {} s: {} output rows, {} steps ({} rejected), {} RHS calls, {} events, \
+         {} stop times (input corners)\n",
         t_end,
         sim.times.len(),
         s.steps_accepted,
         s.steps_rejected,
         s.rhs_calls,
-        sim.trajectory.events.len()
+        sim.trajectory.events.len(),
+        sim.trajectory.stops.len()
     ))
 }
 
