@@ -27,7 +27,9 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, criterion_group};
-use solve::{Config, Rhs, RhsError, Solver, Tolerance, Trajectory, solve, uniform_grid};
+use solve::{
+    Config, LinearSolver, Rhs, RhsError, Solver, Tolerance, Trajectory, solve, uniform_grid,
+};
 
 /// The valve–cylinder–load equations in plain Rust.
 struct ValveCylinder {
@@ -271,11 +273,162 @@ fn max_relative_error(traj: &Trajectory, reference: &Trajectory) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `dx/dt = A·x + 1` with `A` a seeded random sparse matrix of the given density (each
+/// off-diagonal entry present with that probability, values in `[−1, 1]·100`) and a
+/// diagonal that makes it stiff and stable (`−(row sum + rate)`, rates from 1 to 10⁴ /s):
+/// a stand-in for a coupled circuit's Jacobian, denser than a line's.
+struct RandomCoupled {
+    n: usize,
+    pattern: Vec<(u32, u32)>,
+    values: Vec<f64>,
+}
+
+impl RandomCoupled {
+    fn new(n: usize, density: f64, seed: u64) -> Self {
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut pattern, mut values) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let mut row = Vec::new();
+            for j in 0..n {
+                if i != j && uniform() < density {
+                    row.push((j, 100.0 * (2.0 * uniform() - 1.0)));
+                }
+            }
+            let rate = 10f64.powf(4.0 * i as f64 / n as f64);
+            let sum: f64 = row.iter().map(|(_, v): &(usize, f64)| v.abs()).sum();
+            row.push((i, -(sum + rate)));
+            row.sort_by_key(|&(j, _)| j);
+            for (j, v) in row {
+                pattern.push((i as u32, j as u32));
+                values.push(v);
+            }
+        }
+        Self { n, pattern, values }
+    }
+}
+
+impl Rhs for RandomCoupled {
+    fn n_states(&self) -> usize {
+        self.n
+    }
+    fn eval(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        dx.fill(1.0);
+        for (&(i, j), v) in self.pattern.iter().zip(&self.values) {
+            dx[i as usize] += v * x[j as usize];
+        }
+        Ok(())
+    }
+    fn jacobian(&self, _t: f64, _x: &[f64], jac: &mut [f64]) -> Option<Result<(), RhsError>> {
+        jac.fill(0.0);
+        for (&(i, j), v) in self.pattern.iter().zip(&self.values) {
+            jac[i as usize * self.n + j as usize] = *v;
+        }
+        Some(Ok(()))
+    }
+    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
+        Some(&self.pattern)
+    }
+    fn jacobian_values(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        values: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        values.copy_from_slice(&self.values);
+        Some(Ok(()))
+    }
+    fn is_autonomous(&self) -> bool {
+        true
+    }
+}
+
+/// Where the sparse LU starts to pay: Rodas4 on the stiff diffusion line (tridiagonal, the
+/// pattern declared) with the dense and the sparse solver forced, alternating batch by batch
+/// so that machine load hits both alike: the measurements behind `LinearSolver::Auto`.
+fn threshold_summary() {
+    let grid = uniform_grid(0.0, 0.05, 11);
+    println!(
+        "\nlinear solver threshold: Rodas4 on the diffusion line, 0–0.05 s, rtol 1e-6, best of 9 alternating batches"
+    );
+    println!("  states      dense      sparse   dense/sparse");
+    for n in [8, 16, 32, 64, 128, 256] {
+        let line = DiffusionLine::new(n, true);
+        let x0 = vec![0.0; n];
+        let (line, x0, grid) = (&line, &x0, &grid);
+        let run = |linear_solver| {
+            let cfg = Config {
+                linear_solver,
+                ..Config::with_tolerances(1e-6, 1e-9)
+            };
+            move || drop(black_box(solve(line, x0, grid, Solver::Stiff, &cfg)))
+        };
+        let (mut dense, mut sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
+        let reps = (20_000 / n as u32).max(2);
+        let (mut best_dense, mut best_sparse) = (Duration::MAX, Duration::MAX);
+        for _ in 0..9 {
+            best_dense = best_dense.min(best_time(1, reps, &mut dense));
+            best_sparse = best_sparse.min(best_time(1, reps, &mut sparse));
+        }
+        println!(
+            "  {n:6} {:>10.1?} {:>11.1?}   {:.2}",
+            best_dense,
+            best_sparse,
+            best_dense.as_secs_f64() / best_sparse.as_secs_f64()
+        );
+    }
+    println!("\nthe same on a seeded random coupled system (dx/dt = A·x + 1, 0–0.05 s)");
+    println!("  states  density  entries      dense      sparse   dense/sparse");
+    for (n, density) in [
+        (16, 0.1),
+        (16, 0.3),
+        (32, 0.05),
+        (32, 0.1),
+        (32, 0.3),
+        (64, 0.05),
+        (64, 0.1),
+        (64, 0.3),
+    ] {
+        let system = RandomCoupled::new(n, density, 7);
+        let x0 = vec![0.0; n];
+        let (system, x0, grid) = (&system, &x0, &grid);
+        let run = |linear_solver| {
+            let cfg = Config {
+                linear_solver,
+                ..Config::with_tolerances(1e-6, 1e-9)
+            };
+            move || drop(black_box(solve(system, x0, grid, Solver::Stiff, &cfg)))
+        };
+        let (mut dense, mut sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
+        let reps = (20_000 / n as u32).max(2);
+        let (mut best_dense, mut best_sparse) = (Duration::MAX, Duration::MAX);
+        for _ in 0..9 {
+            best_dense = best_dense.min(best_time(1, reps, &mut dense));
+            best_sparse = best_sparse.min(best_time(1, reps, &mut sparse));
+        }
+        println!(
+            "  {n:6}  {density:7.2}  {:7} {:>10.1?} {:>11.1?}   {:.2}",
+            system.pattern.len(),
+            best_dense,
+            best_sparse,
+            best_dense.as_secs_f64() / best_sparse.as_secs_f64()
+        );
+    }
+}
+
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
     // `--profile-time` runs are for a profiler: keep them to the benchmark asked for.
     if !std::env::args().any(|a| a == "--profile-time") {
         summary();
+        threshold_summary();
     }
 }

@@ -22,6 +22,20 @@ pub enum Solver {
     Stiff,
 }
 
+/// The stiff method's linear solver for its iteration matrix `I/(hγ) − J`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LinearSolver {
+    /// Sparse (faer) when the right-hand side declares a Jacobian pattern with at least 32 states
+    /// and at most 4 entries per row, or more than 256 states; dense (nalgebra) otherwise. The
+    /// rule comes from measurements (the threshold table of `cargo bench --bench solvers`).
+    #[default]
+    Auto,
+    /// Always the dense LU (`n²` storage, `O(n³)` per factorisation).
+    Dense,
+    /// Always the sparse LU on the declared pattern; an error if the right-hand side has none.
+    Sparse,
+}
+
 /// A tolerance that is the same for every state or given per state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Tolerance {
@@ -89,6 +103,9 @@ pub struct Config {
     pub max_steps: u64,
     /// Event time tolerance, relative to `max(|t|, t_end − t0)` (default `1e-12`).
     pub event_rtol: f64,
+    /// The stiff method's linear solver (default [`LinearSolver::Auto`]).
+    #[serde(default)]
+    pub linear_solver: LinearSolver,
 }
 
 impl Default for Config {
@@ -101,6 +118,7 @@ impl Default for Config {
             h_min: 0.0,
             max_steps: 1_000_000,
             event_rtol: 1e-12,
+            linear_solver: LinearSolver::Auto,
         }
     }
 }

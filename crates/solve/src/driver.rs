@@ -48,7 +48,8 @@ pub fn solve<R: Rhs + ?Sized>(
         }
         Solver::Dopri5 => run(rhs, Dopri5::new(n), x0, grid, settings, names),
         Solver::Stiff => {
-            let stepper = Rodas4::new(rhs).map_err(SolveError::InvalidInput)?;
+            let stepper =
+                Rodas4::new(rhs, config.linear_solver).map_err(SolveError::InvalidInput)?;
             run(rhs, stepper, x0, grid, settings, names)
         }
     }

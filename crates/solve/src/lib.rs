@@ -37,7 +37,7 @@
 //!   with the model's Jacobian (or finite differences), for models where a tiny oil volume or a
 //!   pump-shaft mode sits beside a slow load. Its iteration matrix `I/(hγ) − J` is factorised by
 //!   nalgebra's dense LU, or, when the right-hand side declares a sparse Jacobian
-//!   ([`Rhs::jacobian_pattern`], [`Rhs::jacobian_values`]) and has more than 64 states, by
+//!   ([`Rhs::jacobian_pattern`], [`Rhs::jacobian_values`]) and is large and sparse enough (32 states or more with at most 4 entries per row, or more than 256 states: measured, see `linear.rs`), by
 //!   faer's sparse LU on that pattern (symbolic analysis once per solve, numeric factorisation
 //!   per step): a lumped hydraulic line of 10³–10⁵ states never forms an `n × n` matrix.
 //!
@@ -89,7 +89,7 @@ mod sparse;
 mod stats;
 mod stepper;
 
-pub use config::{Config, Solver, Tolerance};
+pub use config::{Config, LinearSolver, Solver, Tolerance};
 pub use driver::{solve, uniform_grid};
 pub use error::{LastGood, SolveError};
 pub use events::{Direction, EventAction, EventRecord, EventSpec};

@@ -6,21 +6,40 @@
 //!
 //! Sparse: faer's sparse LU on the Jacobian's pattern (`sparse.rs`), chosen once per solve when
 //! the right-hand side declares a pattern ([`Rhs::jacobian_pattern`](crate::Rhs::jacobian_pattern))
-//! and has more than [`DENSE_MAX_STATES`] states.
+//! and the system is large and sparse enough ([`auto_is_sparse`], measured).
 
 use nalgebra::{DMatrix, DVectorViewMut, Dyn, LU};
 
+use crate::config::LinearSolver;
 use crate::sparse::SparseLu;
 
-/// The largest system solved densely even when the right-hand side declares a sparse pattern.
+/// The rule of [`LinearSolver::Auto`]: a declared pattern goes to the sparse LU when the system
+/// has at least [`SPARSE_MIN_STATES`] states and at most [`SPARSE_MAX_ENTRIES_PER_ROW`] entries
+/// per row on average, or more than [`DENSE_MAX_STATES`] states whatever its density.
 ///
-/// Up to 64 states a dense LU costs at most `2/3·64³ ≈ 1.7·10⁵` flops on contiguous memory
-/// (about 30 µs in release, level with one step's RHS work of such a model), and the book's
-/// circuits (3 to a few tens of states, coupled through junctions) have Jacobians that are
-/// fairly dense anyway; a sparse LU only pays off beyond that, where the dense `O(n³)` cost and
-/// `n²` storage grow out of reach while a lumped line's banded LU stays `O(n)`. Keeping every
-/// model of this size on the dense path also keeps their results unchanged.
-pub(crate) const DENSE_MAX_STATES: usize = 64;
+/// Measured (`cargo bench --bench solvers`, the threshold table, Rodas4 with each solver
+/// forced, dense time / sparse time): on the tridiagonal diffusion line 0.82 at 8 states, 1.02
+/// at 16, 1.84 at 32, 4.1 at 64, 12.8 at 128, 44 at 256; on seeded random coupled systems,
+/// where the sparse LU fills in, 2.34 at 32 states with 2.2 entries per row, 1.23 at 32 with
+/// 3.75, 1.95 at 64 with 3.9, but 0.59 at 16 with 5.5, 0.38 at 32 with 10.5, 0.47 at 64 with
+/// 6.9 and 0.25 at 64 with 20. Lumped lines (three entries per row) and chains of components
+/// are sparse; a tightly coupled circuit of a few tens of states is better dense.
+pub(crate) const SPARSE_MIN_STATES: usize = 32;
+
+/// See [`SPARSE_MIN_STATES`].
+pub(crate) const SPARSE_MAX_ENTRIES_PER_ROW: usize = 4;
+
+/// Beyond this a dense LU (`2/3·n³` flops, `n²` storage: 11 Mflop and 0.5 MB at 256) is not
+/// used even for a dense-looking pattern. Not measured between 64 and 256 states for dense
+/// patterns; chosen so that the measured losses of the sparse LU at 64 states (2–4×) are not
+/// repeated where the dense cost is still a few milliseconds per factorisation.
+pub(crate) const DENSE_MAX_STATES: usize = 256;
+
+/// Whether [`LinearSolver::Auto`] takes the sparse LU for `n` states and `entries` pattern
+/// entries.
+pub(crate) fn auto_is_sparse(n: usize, entries: usize) -> bool {
+    n > DENSE_MAX_STATES || (n >= SPARSE_MIN_STATES && entries <= SPARSE_MAX_ENTRIES_PER_ROW * n)
+}
 
 /// The factorised iteration matrix `diag·I − J` of one solve, dense or sparse.
 pub(crate) enum IterationMatrix {
@@ -31,13 +50,27 @@ pub(crate) enum IterationMatrix {
 }
 
 impl IterationMatrix {
-    /// The dense solver, or the sparse one when `pattern` is given and `n` exceeds
-    /// [`DENSE_MAX_STATES`]; an invalid pattern is an error.
-    pub(crate) fn choose(n: usize, pattern: Option<&[(u32, u32)]>) -> Result<Self, String> {
-        match pattern {
-            Some(pattern) if n > DENSE_MAX_STATES => {
-                Ok(Self::Sparse(Box::new(SparseLu::new(n, pattern)?)))
+    /// The dense solver, or the sparse one when `pattern` is given and [`auto_is_sparse`] says
+    /// so (or as `linear` forces); an invalid pattern is an error.
+    pub(crate) fn choose(
+        n: usize,
+        pattern: Option<&[(u32, u32)]>,
+        linear: LinearSolver,
+    ) -> Result<Self, String> {
+        let sparse = match (linear, pattern) {
+            (LinearSolver::Sparse, None) => {
+                return Err(
+                    "the sparse linear solver needs a Jacobian pattern, and the \
+                            right-hand side declares none"
+                        .to_owned(),
+                );
             }
+            (LinearSolver::Sparse, Some(_)) => true,
+            (LinearSolver::Dense, _) | (LinearSolver::Auto, None) => false,
+            (LinearSolver::Auto, Some(pattern)) => auto_is_sparse(n, pattern.len()),
+        };
+        match pattern {
+            Some(pattern) if sparse => Ok(Self::Sparse(Box::new(SparseLu::new(n, pattern)?))),
             Some(pattern) => {
                 crate::sparse::check_pattern(n, pattern)?;
                 Ok(Self::Dense(DenseLu::new(n)))
@@ -132,5 +165,16 @@ mod tests {
         // Singular: 1·I − [[1, 0], [0, 0]] = diag(0, 1).
         assert!(!lu.factor_shifted(1.0, &[1.0, 0.0, 0.0, 0.0]));
         assert!(lu.factor_shifted(3.0, &jac));
+    }
+
+    #[test]
+    fn auto_rule_follows_the_measurements() {
+        // A line (3 per row) from 32 states on; a coupled circuit stays dense up to 256.
+        assert!(!auto_is_sparse(16, 46));
+        assert!(auto_is_sparse(32, 94));
+        assert!(!auto_is_sparse(64, 443));
+        assert!(auto_is_sparse(64, 252));
+        assert!(!auto_is_sparse(256, 256 * 20));
+        assert!(auto_is_sparse(257, 257 * 20));
     }
 }

@@ -68,7 +68,7 @@ pub trait Rhs {
     /// The structurally non-zero entries `(row, column)` of `∂f/∂x`, sorted row-major without
     /// repeats, or `None` (the default) when the right-hand side gives no sparse Jacobian.
     ///
-    /// With a pattern and more than 64 states the stiff method factorises its iteration matrix
+    /// With a pattern of a large, sparse system (see [`LinearSolver::Auto`](crate::LinearSolver::Auto)) the stiff method factorises its iteration matrix
     /// with a sparse LU (faer) on this pattern plus the diagonal, analysed once per solve, and
     /// takes the Jacobian from [`jacobian_values`](Rhs::jacobian_values); it never allocates
     /// an `n × n` matrix then. Called once per solve.

@@ -5,8 +5,8 @@
 //! Each step evaluates the Jacobian once (analytic, or forward differences), factorises
 //! `I/(hγ) − J` once and reuses that factorisation for all six stages; a rejected step keeps the
 //! Jacobian and refactorises with the new `h`. The linear solver is chosen once per solve
-//! (`linear.rs`): nalgebra's dense LU, or, for a right-hand side with a Jacobian pattern and more
-//! than 64 states, faer's sparse LU whose symbolic analysis is done once per solve and only the
+//! (`linear.rs`): nalgebra's dense LU, or, for a right-hand side with the Jacobian pattern of a large,
+//! sparse system (`linear::auto_is_sparse`), faer's sparse LU whose symbolic analysis is done once per solve and only the
 //! numeric factorisation repeated. Non-autonomous models get `∂f/∂t`
 //! by a forward difference in `t`. Step control is Hairer's (ratio in `[0.2, 6]`, safety 0.9)
 //! with Gustafsson's predictive controller. Dense output is the method's own 3rd-order
@@ -16,6 +16,7 @@
 //! method damps infinitely stiff components completely, which is what a 1e-12 m³/Pa pump-chamber
 //! compliance beside a 1 s load needs.
 
+use crate::config::LinearSolver;
 use crate::error::{Failure, Quantity, first_non_finite};
 use crate::linear::IterationMatrix;
 use crate::rhs::Rhs;
@@ -156,10 +157,10 @@ pub(crate) struct Rodas4 {
 impl Rodas4 {
     /// A Rodas4 integrator for `rhs`, with the linear solver chosen for its size and pattern;
     /// an invalid pattern is an error (its message says why).
-    pub(crate) fn new<R: Rhs + ?Sized>(rhs: &R) -> Result<Self, String> {
+    pub(crate) fn new<R: Rhs + ?Sized>(rhs: &R, linear: LinearSolver) -> Result<Self, String> {
         let n = rhs.n_states();
         let pattern = rhs.jacobian_pattern();
-        let lu = IterationMatrix::choose(n, pattern)?;
+        let lu = IterationMatrix::choose(n, pattern, linear)?;
         let pattern = pattern.map(<[_]>::to_vec).unwrap_or_default();
         let (jac_len, pattern_values) = if lu.is_sparse() {
             (pattern.len(), Vec::new())

@@ -3,7 +3,7 @@
 //! nalgebra's dense LU; both give the same trajectory.
 
 use crate::diffusion::DiffusionLine;
-use solve::{Config, Rhs, RhsError, Solver, solve, uniform_grid};
+use solve::{Config, LinearSolver, Rhs, RhsError, Solver, solve, uniform_grid};
 
 #[test]
 fn sparse_and_dense_lu_agree_on_a_500_state_line() {
@@ -60,6 +60,46 @@ fn a_small_system_with_a_pattern_stays_dense() {
     .unwrap_or_else(|e| panic!("{e}"));
     assert!(traj.stats.lu_factorisations > 0);
     assert_eq!(traj.stats.sparse_factorisations, 0);
+}
+
+#[test]
+fn the_linear_solver_follows_size_and_density_or_the_setting() {
+    let grid = uniform_grid(0.0, 0.05, 3);
+    let run = |n: usize, linear_solver| {
+        let cfg = Config {
+            linear_solver,
+            ..Config::default()
+        };
+        solve(
+            &DiffusionLine::new(n, true),
+            &vec![0.0; n],
+            &grid,
+            Solver::Stiff,
+            &cfg,
+        )
+    };
+    let sparse_share = |r: Result<solve::Trajectory, solve::SolveError>| {
+        let traj = r.unwrap_or_else(|e| panic!("{e}"));
+        (
+            traj.stats.sparse_factorisations,
+            traj.stats.lu_factorisations,
+        )
+    };
+    // A line of 40 states (three entries per row) goes sparse by itself; forced either way.
+    let (sparse, all) = sparse_share(run(40, LinearSolver::Auto));
+    assert!(sparse == all && all > 0);
+    assert_eq!(sparse_share(run(40, LinearSolver::Dense)).0, 0);
+    let (sparse, all) = sparse_share(run(8, LinearSolver::Sparse));
+    assert!(sparse == all && all > 0);
+    // Forcing the sparse solver without a pattern is refused before the solve.
+    let no_pattern = DiffusionLine::new(40, false);
+    let cfg = Config {
+        linear_solver: LinearSolver::Sparse,
+        ..Config::default()
+    };
+    let err = solve(&no_pattern, &[0.0; 40], &grid, Solver::Stiff, &cfg);
+    let message = err.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(message.contains("needs a Jacobian pattern"), "{message}");
 }
 
 /// A pattern that is not sorted row-major is rejected before the solve starts.
