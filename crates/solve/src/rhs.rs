@@ -68,17 +68,20 @@ pub trait Rhs {
     /// The structurally non-zero entries `(row, column)` of `∂f/∂x`, sorted row-major without
     /// repeats, or `None` (the default) when the right-hand side gives no sparse Jacobian.
     ///
-    /// With a pattern of a large, sparse system (see [`LinearSolver::Auto`](crate::LinearSolver::Auto)) the stiff method factorises its iteration matrix
-    /// with a sparse LU (faer) on this pattern plus the diagonal, analysed once per solve, and
-    /// takes the Jacobian from [`jacobian_values`](Rhs::jacobian_values); it never allocates
-    /// an `n × n` matrix then. Called once per solve.
+    /// With the pattern of a large, sparse system (see
+    /// [`LinearSolver::Auto`](crate::LinearSolver::Auto)) the stiff method factorises its
+    /// iteration matrix with a sparse LU (faer) on this pattern plus the diagonal, analysed once
+    /// per solve, and takes the Jacobian from [`jacobian_values`](Rhs::jacobian_values), or, when
+    /// that gives none (or an infinite entry), by forward differences with the columns that
+    /// share no row perturbed together (about three evaluations for a lumped line, whatever its
+    /// length); it never allocates an `n × n` matrix then. Called once per solve.
     fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
         None
     }
 
     /// Writes the Jacobian entries at `(t, x)` into `values`, one per entry of
     /// [`jacobian_pattern`](Rhs::jacobian_pattern) and in its order, or returns `None` (the
-    /// default) when there are none. A right-hand side that declares a pattern must give them.
+    /// default) when there are none (the sparse stiff path then takes grouped differences).
     fn jacobian_values(
         &self,
         t: f64,

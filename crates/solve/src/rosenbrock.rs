@@ -145,6 +145,12 @@ pub(crate) struct Rodas4 {
     fd_x: Vec<f64>,
     fd_f: Vec<f64>,
     seen: Vec<f64>,
+    /// Sparse differences (Curtis–Powell–Reid): columns that share no row are perturbed
+    /// together, one evaluation per group. The columns of each group, the pattern entries each
+    /// group's evaluation fills, and each column's increment. Empty for the dense solver.
+    groups: Vec<Vec<u32>>,
+    group_entries: Vec<Vec<u32>>,
+    fd_delta: Vec<f64>,
     /// Gustafsson's controller memory.
     h_acc: f64,
     err_acc: f64,
@@ -152,6 +158,48 @@ pub(crate) struct Rodas4 {
     rejected: bool,
     dense: [Vec<f64>; 2],
     dense_ready: bool,
+}
+
+/// Greedy column grouping for sparse differences: column `j` joins the first group that has no
+/// column sharing a row with it. Returns each group's columns and the pattern entries (indices
+/// into `pattern`) its evaluation fills. A banded pattern of bandwidth `w` needs about `w`
+/// groups whatever `n`: a lumped line's Jacobian costs three evaluations.
+fn column_groups(n: usize, pattern: &[(u32, u32)]) -> (Vec<Vec<u32>>, Vec<Vec<u32>>) {
+    let mut rows_of: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut cols_of: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &(i, j) in pattern {
+        rows_of[j as usize].push(i);
+        cols_of[i as usize].push(j);
+    }
+    let mut group_of: Vec<Option<usize>> = vec![None; n];
+    let mut used: Vec<usize> = Vec::new();
+    let mut groups: Vec<Vec<u32>> = Vec::new();
+    for j in 0..n {
+        if rows_of[j].is_empty() {
+            continue;
+        }
+        used.clear();
+        for &i in &rows_of[j] {
+            for &other in &cols_of[i as usize] {
+                if let Some(g) = group_of[other as usize] {
+                    used.push(g);
+                }
+            }
+        }
+        let g = (0..).find(|g| !used.contains(g)).unwrap_or(0);
+        if g == groups.len() {
+            groups.push(Vec::new());
+        }
+        groups[g].push(j as u32);
+        group_of[j] = Some(g);
+    }
+    let mut entries: Vec<Vec<u32>> = vec![Vec::new(); groups.len()];
+    for (k, &(_, j)) in pattern.iter().enumerate() {
+        if let Some(g) = group_of[j as usize] {
+            entries[g].push(k as u32);
+        }
+    }
+    (groups, entries)
 }
 
 impl Rodas4 {
@@ -162,6 +210,11 @@ impl Rodas4 {
         let pattern = rhs.jacobian_pattern();
         let lu = IterationMatrix::choose(n, pattern, linear)?;
         let pattern = pattern.map(<[_]>::to_vec).unwrap_or_default();
+        let (groups, group_entries) = if lu.is_sparse() {
+            column_groups(n, &pattern)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let (jac_len, pattern_values) = if lu.is_sparse() {
             (pattern.len(), Vec::new())
         } else {
@@ -190,6 +243,9 @@ impl Rodas4 {
             fd_x: v(),
             fd_f: v(),
             seen: v(),
+            groups,
+            group_entries,
+            fd_delta: v(),
             h_acc: 0.0,
             err_acc: 1.0,
             accepted: 0,
@@ -205,17 +261,7 @@ impl Rodas4 {
         let t = self.t;
         ctx.stats.jacobian_calls += 1;
         let given = if self.lu.is_sparse() {
-            match ctx.rhs.jacobian_values(t, &self.x, &mut self.jac) {
-                Some(result) => Some(result),
-                None => {
-                    return Err(Failure::Rhs {
-                        t,
-                        message: "Jacobian: the right-hand side declares a Jacobian pattern \
-                                  but gives no values for it"
-                            .to_owned(),
-                    });
-                }
-            }
+            ctx.rhs.jacobian_values(t, &self.x, &mut self.jac)
         } else {
             self.dense_analytic_jacobian(ctx)
         };
@@ -227,34 +273,22 @@ impl Rodas4 {
                 });
             }
             Some(Ok(())) => {
-                if let Some((k, value)) = first_non_finite(&self.jac) {
+                if let Some((_, value)) = first_non_finite(&self.jac) {
                     // An infinite slope at this very point (the strict orifice law at ΔP = 0,
                     // typically at rest at t = 0): the differences across it are finite, and the
                     // step-size control judges the result. Not for NaN (0/0 is a modelling
-                    // error to report), and only where the dense path has difference code; the
-                    // sparse path has none and stops.
-                    if value.is_nan() || self.jac.iter().any(|v| v.is_nan()) || self.lu.is_sparse()
-                    {
-                        let (row, col) = self.entry(k);
-                        return Err(Failure::NonFinite {
-                            t,
-                            quantity: Quantity::Jacobian(row, col),
-                            value,
-                        });
+                    // error to report).
+                    if value.is_nan() || self.jac.iter().any(|v| v.is_nan()) {
+                        return Err(self.non_finite_jacobian(t));
                     }
                     ctx.stats.difference_fallbacks += 1;
                     self.difference_jacobian(ctx)?;
-                    if let Some((k, value)) = first_non_finite(&self.jac) {
-                        let (row, col) = self.entry(k);
-                        return Err(Failure::NonFinite {
-                            t,
-                            quantity: Quantity::Jacobian(row, col),
-                            value,
-                        });
-                    }
                 }
             }
             None => self.difference_jacobian(ctx)?,
+        }
+        if first_non_finite(&self.jac).is_some() {
+            return Err(self.non_finite_jacobian(t));
         }
         if !ctx.rhs.is_autonomous() {
             let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
@@ -292,6 +326,17 @@ impl Rodas4 {
         Some(result)
     }
 
+    /// The failure naming the first non-finite Jacobian entry.
+    fn non_finite_jacobian(&self, t: f64) -> Failure {
+        let (k, value) = first_non_finite(&self.jac).unwrap_or((0, f64::NAN));
+        let (row, col) = self.entry(k);
+        Failure::NonFinite {
+            t,
+            quantity: Quantity::Jacobian(row, col),
+            value,
+        }
+    }
+
     /// `(row, column)` of entry `k` of the Jacobian storage.
     fn entry(&self, k: usize) -> (usize, usize) {
         if self.lu.is_sparse() {
@@ -302,15 +347,15 @@ impl Rodas4 {
         }
     }
 
-    /// Forward-difference Jacobian, one evaluation per state (the increment is documented on
-    /// [`Rhs::jacobian`]).
+    /// Forward-difference Jacobian: one evaluation per state for the dense solver, one per
+    /// group of structurally independent columns for the sparse one (the increment is
+    /// documented on [`Rhs::jacobian`]).
     fn difference_jacobian<R: Rhs + ?Sized>(
         &mut self,
         ctx: &mut Ctx<'_, R>,
     ) -> Result<(), Failure> {
         let (t, n) = (self.t, self.n);
         let sqrt_eps = f64::EPSILON.sqrt();
-        self.fd_x.copy_from_slice(&self.x);
         for j in 0..n {
             let xj = self.x[j];
             self.seen[j] = self.seen[j].max(xj.abs());
@@ -319,13 +364,37 @@ impl Rodas4 {
                 .max((self.h * self.f0[j]).abs())
                 .max(floor)
                 .max(1e-5);
-            let perturbed = xj + sqrt_eps * typical;
-            let inv_delta = 1.0 / (perturbed - xj);
-            self.fd_x[j] = perturbed;
+            self.fd_delta[j] = (xj + sqrt_eps * typical) - xj;
+        }
+        self.fd_x.copy_from_slice(&self.x);
+        if !self.lu.is_sparse() {
+            for j in 0..n {
+                let xj = self.x[j];
+                self.fd_x[j] = xj + self.fd_delta[j];
+                ctx.eval(t, &self.fd_x, &mut self.fd_f)?;
+                self.fd_x[j] = xj;
+                let inv_delta = 1.0 / self.fd_delta[j];
+                for i in 0..n {
+                    self.jac[i * n + j] = (self.fd_f[i] - self.f0[i]) * inv_delta;
+                }
+            }
+            return Ok(());
+        }
+        for (columns, entries) in self.groups.iter().zip(&self.group_entries) {
+            for &j in columns {
+                let j = j as usize;
+                self.fd_x[j] = self.x[j] + self.fd_delta[j];
+            }
             ctx.eval(t, &self.fd_x, &mut self.fd_f)?;
-            self.fd_x[j] = xj;
-            for i in 0..n {
-                self.jac[i * n + j] = (self.fd_f[i] - self.f0[i]) * inv_delta;
+            for &j in columns {
+                let j = j as usize;
+                self.fd_x[j] = self.x[j];
+            }
+            // Within a group no two columns share a row, so each row's change is one entry's.
+            for &k in entries {
+                let (i, j) = self.pattern[k as usize];
+                let (i, j) = (i as usize, j as usize);
+                self.jac[k as usize] = (self.fd_f[i] - self.f0[i]) / self.fd_delta[j];
             }
         }
         Ok(())
@@ -559,5 +628,53 @@ impl Stepper for Rodas4 {
         for (k, o) in out.iter_mut().enumerate() {
             *o = (1.0 - s) * self.x_prev[k] + s * (self.x[k] + (1.0 - s) * (c2[k] + s * c3[k]));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The groups cover every column with entries, and no two columns of a group share a row.
+    fn check_groups(n: usize, pattern: &[(u32, u32)]) -> usize {
+        let (groups, entries) = column_groups(n, pattern);
+        let mut covered = vec![false; n];
+        for (columns, entries) in groups.iter().zip(&entries) {
+            let mut rows = std::collections::BTreeSet::new();
+            for &k in entries {
+                let (i, j) = pattern[k as usize];
+                assert!(columns.contains(&j));
+                assert!(rows.insert(i), "row {i} twice in one group");
+                covered[j as usize] = true;
+            }
+        }
+        let with_entries: Vec<bool> = (0..n as u32)
+            .map(|j| pattern.iter().any(|&(_, c)| c == j))
+            .collect();
+        assert_eq!(covered, with_entries);
+        assert_eq!(entries.iter().map(Vec::len).sum::<usize>(), pattern.len());
+        groups.len()
+    }
+
+    #[test]
+    fn column_groups_of_a_band_and_of_a_full_matrix() {
+        let n = 50;
+        let tridiagonal: Vec<(u32, u32)> = (0..n as u32)
+            .flat_map(|i| {
+                [
+                    i.checked_sub(1),
+                    Some(i),
+                    (i + 1 < n as u32).then_some(i + 1),
+                ]
+                .into_iter()
+                .flatten()
+                .map(move |j| (i, j))
+            })
+            .collect();
+        assert_eq!(check_groups(n, &tridiagonal), 3);
+        let full: Vec<(u32, u32)> = (0..4).flat_map(|i| (0..4).map(move |j| (i, j))).collect();
+        assert_eq!(check_groups(4, &full), 4);
+        // An empty column (a state nothing depends on) belongs to no group.
+        assert_eq!(check_groups(3, &[(0, 0), (1, 0), (2, 2)]), 1);
     }
 }

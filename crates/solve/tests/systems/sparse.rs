@@ -134,3 +134,58 @@ fn an_unsorted_pattern_is_invalid_input() {
     .unwrap_or_default();
     assert!(err.contains("sorted row-major"), "{err}");
 }
+
+/// The diffusion line with its pattern but without Jacobian values: the sparse path takes
+/// grouped differences (three evaluations per Jacobian for a tridiagonal pattern).
+struct PatternOnly(DiffusionLine);
+
+impl Rhs for PatternOnly {
+    fn n_states(&self) -> usize {
+        self.0.n_states()
+    }
+    fn eval(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        self.0.eval(t, x, dx)
+    }
+    fn jacobian_pattern(&self) -> Option<&[(u32, u32)]> {
+        self.0.jacobian_pattern()
+    }
+    fn is_autonomous(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn sparse_differences_match_the_analytic_jacobian() {
+    let n = 300;
+    let grid = uniform_grid(0.0, 0.05, 6);
+    let cfg = Config::with_tolerances(1e-7, 1e-10);
+    let analytic = solve(
+        &DiffusionLine::new(n, true),
+        &vec![0.0; n],
+        &grid,
+        Solver::Stiff,
+        &cfg,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let differences = solve(
+        &PatternOnly(DiffusionLine::new(n, true)),
+        &vec![0.0; n],
+        &grid,
+        Solver::Stiff,
+        &cfg,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    assert!(differences.stats.sparse_factorisations > 0);
+    for (a, b) in analytic.rows().zip(differences.rows()) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+        }
+    }
+    // Three evaluations per Jacobian, not 300: the per-step cost stays that of a line.
+    let extra = differences.stats.rhs_calls as f64 - analytic.stats.rhs_calls as f64;
+    let per_jacobian = extra / differences.stats.jacobian_calls as f64;
+    assert!(
+        per_jacobian < 4.5,
+        "{per_jacobian} evaluations per Jacobian"
+    );
+}
