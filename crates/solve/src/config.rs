@@ -93,8 +93,9 @@ pub struct Config {
     pub atol: Tolerance,
     /// First step (default `None`: chosen from `f` and its change, Hairer's rule).
     pub h0: Option<f64>,
-    /// Largest step (default `None`: the whole span). Bound it to be sure not to step over an
-    /// event whose function changes sign twice within one step.
+    /// Largest step (default `None`: the whole span). Event functions are sampled at three
+    /// interior times of each step; bound the step to be sure not to miss one that changes sign
+    /// twice within a quarter of a step.
     pub h_max: Option<f64>,
     /// Smallest step the adaptive methods may take (default 0: only the floating-point limit
     /// `|h| ≤ 10·ε·|t|`). A step at this size that still fails the error test stops the solve.

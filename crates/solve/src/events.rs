@@ -1,8 +1,9 @@
 //! Events: zero-crossing functions declared by laws such as relief cracking, check-valve closing,
 //! end stops and Coulomb friction sign changes.
 //!
-//! After every accepted step the driver evaluates `g(t, x)` and compares signs with the step's
-//! start. For each function that changed sign in its declared [`Direction`] the crossing is
+//! After every accepted step the driver evaluates `g(t, x)` at the step's end and at three
+//! interior times on the dense output, and compares signs along them from the step's start. For
+//! each function that changed sign in its declared [`Direction`] the first such crossing is
 //! bracketed with the step's dense output and narrowed by the Illinois variant of regula falsi
 //! until the bracket is shorter than the event time tolerance. The earliest crossing wins; other
 //! functions that have already crossed at that time are reported at the same time. Unless the
@@ -13,8 +14,8 @@
 //! the new side of the switching surface: a right-hand side that picks its branch from the state
 //! (`q_relief = 0` below the cracking pressure) evaluates its new branch after a restart.
 //!
-//! A function that starts at exactly 0 triggers only when it later crosses; two crossings
-//! within one step cancel and are missed (bound `h_max` to rule that out).
+//! A function that starts at exactly 0 triggers only when it later crosses; a crossing and its
+//! return within one quarter of a step cancel and are missed (bound `h_max` to rule that out).
 
 use serde::{Deserialize, Serialize};
 
@@ -80,7 +81,18 @@ pub(crate) struct EventTracker {
     g_try: Vec<f64>,
     x_try: Vec<f64>,
     tol: f64,
+    /// `g` at the interior sample times of the last step, `INTERIOR_SAMPLES` rows of `m`.
+    g_inside: Vec<f64>,
+    /// The functions located in the last step that crossed by the earliest time; `record`
+    /// reports them even when `g` is back on its old side there (a double crossing).
+    located: Vec<usize>,
 }
+
+/// Interior times of each step at which the event functions are also evaluated (on the dense
+/// output), so that a function that crosses and crosses back within one step (a friction force
+/// chattering, a valve fluttering) is caught: the step is split at `k/(INTERIOR_SAMPLES + 1)`.
+/// A crossing pair between two samples is still missed; bound `h_max` for those.
+const INTERIOR_SAMPLES: usize = 3;
 
 /// Whether `a → b` is a crossing in direction `d`.
 #[inline]
@@ -105,6 +117,8 @@ impl EventTracker {
             g_try: vec![0.0; m],
             x_try: vec![0.0; n],
             tol,
+            g_inside: vec![0.0; m * INTERIOR_SAMPLES],
+            located: Vec::with_capacity(m),
         }
     }
 
@@ -168,14 +182,53 @@ impl EventTracker {
         }
         let (t0, t1) = (stepper.t_prev(), stepper.t());
         Self::eval_g(ctx, t1, stepper.x(), &mut self.g_new)?;
-        let mut earliest: Option<f64> = None;
-        for i in 0..self.specs.len() {
-            if crossed(self.specs[i].direction, self.g_prev[i], self.g_new[i]) {
-                let t = self.locate(ctx, stepper, i, (t0, t1))?;
-                earliest = Some(earliest.map_or(t, |e: f64| e.min(t)));
+        let m = self.specs.len();
+        // A function whose sign at the end differs from the start crossed (at least once); one
+        // with the same sign may have crossed twice, which the interior samples reveal.
+        let sample_time =
+            |k: usize| t0 + (t1 - t0) * (k + 1) as f64 / (INTERIOR_SAMPLES + 1) as f64;
+        if t1 > t0 {
+            for k in 0..INTERIOR_SAMPLES {
+                let t = sample_time(k);
+                stepper.interpolate(t, &mut self.x_try);
+                Self::eval_g(ctx, t, &self.x_try, &mut self.g_try)?;
+                self.g_inside[k * m..(k + 1) * m].copy_from_slice(&self.g_try);
             }
         }
-        if earliest.is_none() {
+        let mut found: Vec<(usize, f64)> = Vec::new();
+        for i in 0..m {
+            let d = self.specs[i].direction;
+            // The first pair of consecutive samples (start, interior…, end) that crosses.
+            let (mut ta, mut ga) = (t0, self.g_prev[i]);
+            let mut bracket = None;
+            let interior = if t1 > t0 { INTERIOR_SAMPLES } else { 0 };
+            for k in 0..=interior {
+                let (tb, gb) = if k < interior {
+                    (sample_time(k), self.g_inside[k * m + i])
+                } else {
+                    (t1, self.g_new[i])
+                };
+                if crossed(d, ga, gb) {
+                    bracket = Some(((ta, ga), (tb, gb)));
+                    break;
+                }
+                (ta, ga) = (tb, gb);
+            }
+            if let Some((a, b)) = bracket {
+                let t = self.locate(ctx, stepper, i, a, b)?;
+                found.push((i, t));
+            }
+        }
+        let earliest = found.iter().map(|&(_, t)| t).reduce(f64::min);
+        self.located.clear();
+        if let Some(e) = earliest {
+            self.located.extend(
+                found
+                    .iter()
+                    .filter(|&&(_, t)| t <= e + self.tol)
+                    .map(|&(i, _)| i),
+            );
+        } else {
             std::mem::swap(&mut self.g_prev, &mut self.g_new);
         }
         Ok(earliest)
@@ -199,9 +252,12 @@ impl EventTracker {
         Self::eval_g(ctx, time, &self.x_try, &mut self.g_try)?;
         let mut stop = false;
         for i in 0..self.specs.len() {
-            // The located function's own root search ended on the new side at `time` with this
-            // same interpolation, so it is always among them.
-            if crossed(self.specs[i].direction, self.g_prev[i], self.g_try[i]) {
+            // The located functions' own root searches ended on the new side at `time` with this
+            // same interpolation; a function that crossed twice may be back on its old side
+            // relative to the step's start, so those are taken from `located`.
+            if crossed(self.specs[i].direction, self.g_prev[i], self.g_try[i])
+                || self.located.contains(&i)
+            {
                 stop |= self.specs[i].action == EventAction::Stop;
                 records.push(EventRecord {
                     index: i,
@@ -224,16 +280,17 @@ impl EventTracker {
         self.tol
     }
 
-    /// Narrows the crossing of function `i` in `(a, b)` by Illinois regula falsi; returns the
-    /// bracket end on the new side once the bracket is shorter than the tolerance.
+    /// Narrows the crossing of function `i` in `(a, b)` (with `g_i` at both ends) by Illinois
+    /// regula falsi; returns the bracket end on the new side once the bracket is shorter than
+    /// the tolerance.
     fn locate<R: Rhs + ?Sized, S: Stepper>(
         &mut self,
         ctx: &mut Ctx<'_, R>,
         stepper: &mut S,
         i: usize,
-        (mut a, mut b): (f64, f64),
+        (mut a, mut ga): (f64, f64),
+        (mut b, mut gb): (f64, f64),
     ) -> Result<f64, Failure> {
-        let (mut ga, mut gb) = (self.g_prev[i], self.g_new[i]);
         let old_side = ga.signum();
         let mut last_moved = 0i8;
         for _ in 0..200 {

@@ -222,3 +222,53 @@ fn simultaneous_events_are_all_recorded_and_stop_wins() {
         assert_eq!(traj.times, [0.0], "no grid time after the stop");
     }
 }
+
+/// `x` rises as `t` on `dx/dt = 1`; the event function `(x − 0.5)² − 0.01` dips below zero on
+/// (0.4, 0.6) only: a step long enough to cover both crossings sees the same sign at its ends.
+struct Dip(Direction);
+
+impl Rhs for Dip {
+    fn n_states(&self) -> usize {
+        1
+    }
+    fn eval(&self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        dx[0] = 1.0;
+        Ok(())
+    }
+    fn n_events(&self) -> usize {
+        1
+    }
+    fn event_spec(&self, _index: usize) -> EventSpec {
+        EventSpec::new(self.0, EventAction::Restart)
+    }
+    fn events(&self, _t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
+        g[0] = (x[0] - 0.5).powi(2) - 0.01;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_crossing_and_its_return_within_one_step_are_both_found() {
+    // dx/dt = 1 is integrated exactly, so the adaptive methods take steps far longer than 0.2:
+    // the dip lies inside one step unless the interior samples catch it.
+    let grid = uniform_grid(0.0, 1.0, 3);
+    for solver in [Solver::Dopri5, Solver::Stiff, Solver::Rk4 { dt: 0.5 }] {
+        for (direction, expected) in [
+            (Direction::Both, &[0.4, 0.6][..]),
+            (Direction::Falling, &[0.4][..]),
+            (Direction::Rising, &[0.6][..]),
+        ] {
+            let traj = solve(&Dip(direction), &[0.0], &grid, solver, &Config::default())
+                .unwrap_or_else(|e| panic!("{e}"));
+            let times: Vec<f64> = traj.events.iter().map(|e| e.time).collect();
+            assert_eq!(
+                times.len(),
+                expected.len(),
+                "{solver:?} {direction:?}: {times:?}"
+            );
+            for (t, e) in times.iter().zip(expected) {
+                assert!((t - e).abs() < 1e-9, "{solver:?} {direction:?}: {times:?}");
+            }
+        }
+    }
+}
