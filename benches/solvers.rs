@@ -350,9 +350,32 @@ impl Rhs for RandomCoupled {
     }
 }
 
-/// Where the sparse LU starts to pay: Rodas4 on the stiff diffusion line (tridiagonal, the
-/// pattern declared) with the dense and the sparse solver forced, alternating batch by batch
-/// so that machine load hits both alike: the measurements behind `LinearSolver::Auto`.
+/// Rodas4 on `system` from rest over `grid` with the dense and the sparse LU forced, batch by
+/// batch in alternation so that machine load hits both alike: the best time of each.
+fn dense_and_sparse<R: Rhs>(system: &R, grid: &[f64]) -> (Duration, Duration) {
+    let n = system.n_states();
+    let x0 = vec![0.0; n];
+    let run = |linear_solver| {
+        let cfg = Config {
+            linear_solver,
+            ..Config::with_tolerances(1e-6, 1e-9)
+        };
+        let x0 = &x0;
+        move || drop(black_box(solve(system, x0, grid, Solver::Stiff, &cfg)))
+    };
+    let (mut dense, mut sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
+    let reps = (20_000 / n as u32).max(2);
+    let (mut best_dense, mut best_sparse) = (Duration::MAX, Duration::MAX);
+    for _ in 0..9 {
+        best_dense = best_dense.min(best_time(1, reps, &mut dense));
+        best_sparse = best_sparse.min(best_time(1, reps, &mut sparse));
+    }
+    (best_dense, best_sparse)
+}
+
+/// Where the sparse LU starts to pay: the measurements behind `LinearSolver::Auto`, on the
+/// stiff diffusion line (tridiagonal, the pattern declared) and on seeded random coupled
+/// systems (where the sparse LU fills in).
 fn threshold_summary() {
     let grid = uniform_grid(0.0, 0.05, 11);
     println!(
@@ -360,29 +383,9 @@ fn threshold_summary() {
     );
     println!("  states      dense      sparse   dense/sparse");
     for n in [8, 16, 32, 64, 128, 256] {
-        let line = DiffusionLine::new(n, true);
-        let x0 = vec![0.0; n];
-        let (line, x0, grid) = (&line, &x0, &grid);
-        let run = |linear_solver| {
-            let cfg = Config {
-                linear_solver,
-                ..Config::with_tolerances(1e-6, 1e-9)
-            };
-            move || drop(black_box(solve(line, x0, grid, Solver::Stiff, &cfg)))
-        };
-        let (mut dense, mut sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
-        let reps = (20_000 / n as u32).max(2);
-        let (mut best_dense, mut best_sparse) = (Duration::MAX, Duration::MAX);
-        for _ in 0..9 {
-            best_dense = best_dense.min(best_time(1, reps, &mut dense));
-            best_sparse = best_sparse.min(best_time(1, reps, &mut sparse));
-        }
-        println!(
-            "  {n:6} {:>10.1?} {:>11.1?}   {:.2}",
-            best_dense,
-            best_sparse,
-            best_dense.as_secs_f64() / best_sparse.as_secs_f64()
-        );
+        let (dense, sparse) = dense_and_sparse(&DiffusionLine::new(n, true), &grid);
+        let ratio = dense.as_secs_f64() / sparse.as_secs_f64();
+        println!("  {n:6} {dense:>10.1?} {sparse:>11.1?}   {ratio:.2}");
     }
     println!("\nthe same on a seeded random coupled system (dx/dt = A·x + 1, 0–0.05 s)");
     println!("  states  density  entries      dense      sparse   dense/sparse");
@@ -397,29 +400,10 @@ fn threshold_summary() {
         (64, 0.3),
     ] {
         let system = RandomCoupled::new(n, density, 7);
-        let x0 = vec![0.0; n];
-        let (system, x0, grid) = (&system, &x0, &grid);
-        let run = |linear_solver| {
-            let cfg = Config {
-                linear_solver,
-                ..Config::with_tolerances(1e-6, 1e-9)
-            };
-            move || drop(black_box(solve(system, x0, grid, Solver::Stiff, &cfg)))
-        };
-        let (mut dense, mut sparse) = (run(LinearSolver::Dense), run(LinearSolver::Sparse));
-        let reps = (20_000 / n as u32).max(2);
-        let (mut best_dense, mut best_sparse) = (Duration::MAX, Duration::MAX);
-        for _ in 0..9 {
-            best_dense = best_dense.min(best_time(1, reps, &mut dense));
-            best_sparse = best_sparse.min(best_time(1, reps, &mut sparse));
-        }
-        println!(
-            "  {n:6}  {density:7.2}  {:7} {:>10.1?} {:>11.1?}   {:.2}",
-            system.pattern.len(),
-            best_dense,
-            best_sparse,
-            best_dense.as_secs_f64() / best_sparse.as_secs_f64()
-        );
+        let (dense, sparse) = dense_and_sparse(&system, &grid);
+        let ratio = dense.as_secs_f64() / sparse.as_secs_f64();
+        let entries = system.pattern.len();
+        println!("  {n:6}  {density:7.2}  {entries:7} {dense:>10.1?} {sparse:>11.1?}   {ratio:.2}");
     }
 }
 
