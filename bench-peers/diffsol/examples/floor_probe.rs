@@ -5,7 +5,7 @@ use hydrobond_bench_diffsol::{Run, Setup, accuracy, reference};
 use std::time::Instant;
 
 #[inline(always)]
-fn f(t: f64, x: [f64; 2], p: &[f64; 6]) -> [f64; 2] {
+fn hand(t: f64, x: [f64; 2], p: &[f64; 6]) -> [f64; 2] {
     let [a, inv_im, k, kf, ps, inv_ca] = *p;
     let xv = expr::func::ramp(t, 0.01, 0.05, 0.0, 0.002);
     [
@@ -15,13 +15,19 @@ fn f(t: f64, x: [f64; 2], p: &[f64; 6]) -> [f64; 2] {
 }
 
 #[allow(clippy::excessive_precision)]
-fn run(p: &[f64; 6], x0: [f64; 2], grid: &[f64], out: &mut Vec<f64>, stops: &[f64]) -> usize {
+fn run(
+    mut f: impl FnMut(f64, [f64; 2]) -> [f64; 2],
+    x0: [f64; 2],
+    grid: &[f64],
+    out: &mut Vec<f64>,
+    stops: &[f64],
+) -> usize {
     let (rtol, atol) = (1e-6, 1e-9);
     let mut calls = 1;
     let mut t = grid[0];
     let t_end = grid[grid.len() - 1];
     let mut x = x0;
-    let mut k1 = f(t, x, p);
+    let mut k1 = f(t, x);
     let mut h_next: f64 = 1.3e-5;
     let mut facold: f64 = 1e-4;
     let (mut gi, mut si) = (1, 0);
@@ -33,25 +39,22 @@ fn run(p: &[f64; 6], x0: [f64; 2], grid: &[f64], out: &mut Vec<f64>, stops: &[f6
         let last = t + 1.01 * h_next >= limit;
         let h = if last { limit - t } else { h_next };
         macro_rules! comb { ($($c:expr, $k:expr),* ; $cl:expr, $kl:expr) => { [0, 1].map(|i| (x[i] + h * (0.0 $(+ $c * $k[i])*)) + (h * $cl) * $kl[i]) } }
-        let k2 = f(t + 0.2 * h, comb!(; 0.2, k1), p);
-        let k3 = f(t + 0.3 * h, comb!(3.0 / 40.0, k1; 9.0 / 40.0, k2), p);
+        let k2 = f(t + 0.2 * h, comb!(; 0.2, k1));
+        let k3 = f(t + 0.3 * h, comb!(3.0 / 40.0, k1; 9.0 / 40.0, k2));
         let k4 = f(
             t + 0.8 * h,
             comb!(44.0 / 45.0, k1, -56.0 / 15.0, k2; 32.0 / 9.0, k3),
-            p,
         );
         let k5 = f(
             t + 8.0 / 9.0 * h,
             comb!(19372.0 / 6561.0, k1, -25360.0 / 2187.0, k2, 64448.0 / 6561.0, k3; -212.0 / 729.0, k4),
-            p,
         );
         let k6 = f(
             t + h,
             comb!(9017.0 / 3168.0, k1, -355.0 / 33.0, k2, 46732.0 / 5247.0, k3, 49.0 / 176.0, k4; -5103.0 / 18656.0, k5),
-            p,
         );
         let y1 = comb!(35.0 / 384.0, k1, 500.0 / 1113.0, k3, 125.0 / 192.0, k4, -2187.0 / 6784.0, k5; 11.0 / 84.0, k6);
-        let k7 = f(t + h, y1, p);
+        let k7 = f(t + h, y1);
         calls += 6;
         let mut sum = 0.0;
         for i in 0..2 {
@@ -121,11 +124,32 @@ fn main() {
     ];
     let x0 = [setup.x0[0], setup.x0[1]];
     let mut out = Vec::with_capacity(setup.grid.len() * 2);
-    for (label, stops) in [
-        ("no stops", &[][..]),
-        ("stops at 10, 60 ms", &[0.01, 0.06][..]),
+    let stops = [0.01, 0.06];
+    let model = &setup.model;
+    let mut ws = model.workspace();
+    // The same loop with the RHS inlined, and with the JIT RHS called through the safe
+    // `CompiledModel::rhs` (slices in memory, length and workspace checks): the difference is
+    // the price of calling compiled code.
+    let mut jit = |t: f64, x: [f64; 2]| {
+        let mut dx = [0.0; 2];
+        model
+            .rhs(t, &x, &setup.p, &mut dx, &mut ws)
+            .expect("lengths match");
+        dx
+    };
+    for label in [
+        "inlined hand-written RHS",
+        "JIT RHS through CompiledModel::rhs",
     ] {
-        let calls = run(&p, x0, &setup.grid, &mut out, stops);
+        let inlined = label.starts_with("inlined");
+        let mut once = |out: &mut Vec<f64>| {
+            if inlined {
+                run(|t, x| hand(t, x, &p), x0, &setup.grid, out, &stops)
+            } else {
+                run(&mut jit, x0, &setup.grid, out, &stops)
+            }
+        };
+        let calls = once(&mut out);
         let acc = accuracy(
             &Run {
                 states: out.clone(),
@@ -140,12 +164,12 @@ fn main() {
         for _ in 0..30 {
             let start = Instant::now();
             for _ in 0..20 {
-                std::hint::black_box(run(&p, x0, &setup.grid, &mut out, stops));
+                std::hint::black_box(once(&mut out));
             }
             best = best.min(start.elapsed().as_secs_f64() / 20.0);
         }
         println!(
-            "{label}: {:.1} µs/sim, {calls} RHS calls, {:.1} ns/call, max err v {:.1e} Pa {:.1e}",
+            "{label}, stops at 10 and 60 ms: {:.1} µs/sim, {calls} RHS calls, {:.1} ns/call, max err v {:.1e} Pa {:.1e}",
             best * 1e6,
             best * 1e9 / calls as f64,
             acc.max_rel[0],
