@@ -8,7 +8,9 @@ use crate::error::SolveError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum Solver {
     /// Classical 4th-order Runge–Kutta at a fixed step `dt` (seconds): the book's CSSL default,
-    /// for reproducing its runs. Tolerances are ignored; steps land on `t0 + k·dt` and on `t_end`.
+    /// for reproducing its runs. Tolerances are ignored; steps land on `t0 + k·dt`, on `t_end`,
+    /// on events and on the right-hand side's stop times (input corners, where a fixed step
+    /// across the corner would lose an order of accuracy), then continue on the lattice.
     Rk4 {
         /// The step, in seconds.
         dt: f64,

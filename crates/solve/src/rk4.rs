@@ -1,7 +1,8 @@
 //! Classical 4th-order Runge–Kutta at a fixed step: the book's CSSL default.
 //!
-//! Steps land on the lattice `t0 + k·dt` (computed by multiplication, so no drift) and on `t_end`;
-//! after an event restart the first step goes to the next lattice time. Dense output uses the
+//! Steps land on the lattice `t0 + k·dt` (computed by multiplication, so no drift), on `t_end`
+//! and on stop times; after an event restart or a stop time the next step goes to the next
+//! lattice time. Dense output uses the
 //! method's own 3rd-order continuous extension, so grid times off the lattice cost no extra
 //! evaluation.
 
