@@ -12,7 +12,8 @@ use std::collections::BTreeSet;
 /// - a comparison `a < b` (and every other) switches where `a - b` crosses zero;
 /// - `sign(x)` switches where `x` does (Coulomb friction);
 /// - `min(a, b)`, `max(a, b)` kink where `a - b` does (saturation, check valves);
-/// - `step(t, t0, …)` jumps at `t - t0`; `ramp(t, t0, d, …)` kinks at `t - t0` and `t - t0 - d`.
+/// - `step(t, t0, …)` jumps at `t - t0`; `ramp(t, t0, d, …)` kinks at `t - t0` and `t - t0 - d`;
+/// - a table of time (an input profile) kinks at each breakpoint (kept only as time events).
 ///
 /// `abs` and `ssqrt` are continuous in value and are not events.
 ///
@@ -27,10 +28,14 @@ pub(crate) fn switching_functions(
     let mut seen = BTreeSet::new();
     let mut out = Vec::new();
     for id in order {
-        for (value, origin) in switches_of(pool, id) {
+        for (value, origin, time_only) in switches_of(pool, id) {
             let value = pool.simplify(value);
-            if pool.const_value(value).is_none() && seen.insert(value) {
+            if pool.const_value(value).is_none() && !seen.contains(&value) {
                 let at = time_of_switch(pool, value, parameters);
+                if time_only && at.is_none() {
+                    continue;
+                }
+                seen.insert(value);
                 out.push(SwitchingFunction { value, origin, at });
             }
         }
@@ -59,19 +64,38 @@ fn time_of_switch(pool: &mut ExprPool, g: ExprId, parameters: &BTreeSet<&str>) -
     Some(pool.simplify(at))
 }
 
-fn switches_of(pool: &mut ExprPool, id: ExprId) -> Vec<(ExprId, String)> {
+/// The switches of one node: `(g, origin, time_only)`, where `time_only` keeps the switch only
+/// if it turns out to be a time event.
+fn switches_of(pool: &mut ExprPool, id: ExprId) -> Vec<(ExprId, String, bool)> {
+    let node = pool.node(id).clone();
+    if !matches!(node, Node::Compare(..) | Node::Call(..) | Node::Table(..)) {
+        return Vec::new();
+    }
     let origin = pool.display(id).to_string();
-    match pool.node(id).clone() {
-        Node::Compare(_, a, b) => vec![(pool.sub(a, b), origin)],
-        Node::Call(Func::Sign, args) => vec![(args[0], origin)],
+    let state = |g: ExprId| (g, origin.clone(), false);
+    match node {
+        Node::Compare(_, a, b) => vec![state(pool.sub(a, b))],
+        Node::Call(Func::Sign, args) => vec![state(args[0])],
         Node::Call(Func::Min | Func::Max, args) if args.len() == 2 => {
-            vec![(pool.sub(args[0], args[1]), origin)]
+            vec![state(pool.sub(args[0], args[1]))]
         }
-        Node::Call(Func::Step, args) => vec![(pool.sub(args[0], args[1]), origin)],
+        Node::Call(Func::Step, args) => vec![state(pool.sub(args[0], args[1]))],
         Node::Call(Func::Ramp, args) => {
             let start = pool.sub(args[0], args[1]);
             let end = pool.sub(start, args[2]);
-            vec![(start, origin.clone()), (end, origin)]
+            vec![state(start), state(end)]
+        }
+        // A table of time (an input profile) has a corner at every breakpoint: stop times. A
+        // table of a state (a valve's area against spool travel) is left smooth-enough for the
+        // error control, since a switch per breakpoint would restart the method at each.
+        Node::Table(table, arg) => {
+            let xs = pool.table(table).xs().to_vec();
+            xs.into_iter()
+                .map(|x| {
+                    let x = pool.num(x);
+                    (pool.sub(arg, x), origin.clone(), true)
+                })
+                .collect()
         }
         _ => Vec::new(),
     }
@@ -111,5 +135,23 @@ mod tests {
         assert_eq!(events_of("if(P > Pset, P - Pset, 0)", &["Pset"])[0].1, None);
         assert_eq!(events_of("sign(t*t - 1)", &[])[0].1, None);
         assert_eq!(events_of("step(t, u, 0, 1)", &[])[0].1, None);
+    }
+
+    #[test]
+    fn a_table_of_time_stops_at_its_breakpoints_and_a_table_of_a_state_does_not() {
+        let mut pool = ExprPool::new();
+        pool.define_table("profile", vec![0.0, 0.1, 0.3], vec![0.0, 1.0, 1.0])
+            .unwrap();
+        let of_time = pool.parse("profile(t - t0)").unwrap();
+        let of_state = pool.parse("profile(x)").unwrap();
+        let parameters: BTreeSet<&str> = ["t0"].into_iter().collect();
+        let values = |name: &str| (name == "t0").then_some(0.25);
+        let timed = switching_functions(&mut pool, &[of_time], &parameters);
+        let times: Vec<f64> = timed
+            .iter()
+            .map(|e| pool.eval(e.at.unwrap(), &values).unwrap())
+            .collect();
+        assert_eq!(times, [0.25, 0.35, 0.55]);
+        assert!(switching_functions(&mut pool, &[of_state], &parameters).is_empty());
     }
 }

@@ -461,7 +461,8 @@ impl CompiledModel {
     }
 
     /// Number of stop times: switches of the model at a time that depends on the parameters
-    /// only (the jump of `step(t, t0, …)`, the corners of `ramp(t, t0, d, …)`).
+    /// only (the jump of `step(t, t0, …)`, the corners of `ramp(t, t0, d, …)`, the breakpoints
+    /// of a table of time).
     pub fn n_stop_times(&self) -> usize {
         self.stop_time_origins.len()
     }

@@ -118,7 +118,8 @@ pub trait Rhs {
     }
 
     /// Times known before the solve at which `f` is not smooth in `t`: the corners of a ramp
-    /// input, the jump of a step input (seconds; any order, repeats allowed). Empty by default.
+    /// input, the jump of a step input, the breakpoints of a table of time (seconds; any order,
+    /// repeats allowed). Empty by default.
     ///
     /// Every integrator lands a step exactly on each of these inside the solved span and then
     /// refreshes what its next step would reuse (Dormand–Prince's first stage, Rodas4's
