@@ -225,3 +225,43 @@ fn stiff_method_starts_the_strict_orifice_law_from_rest() {
         assert!((x - y).abs() < 1e-4 * peak, "{x} vs {y}");
     }
 }
+
+/// A chamber `C` with a leak `R` fed by a trapezoidal flow profile (an input table): steps land
+/// on the profile's breakpoints, and while the flow holds at `Q` the pressure relaxes as
+/// `P = Q·R·(1 − e^(−(t − t1)/τ)) + P(t1)·e^(−(t − t1)/τ)`, `τ = R·C`.
+#[test]
+fn steps_land_on_the_breakpoints_of_an_input_table() {
+    let text = "\
+title Chamber fed by a flow profile
+param Ca = 1e-12 m^3/Pa
+param R = 1e10 Pa*s/m^3
+input Qp = table [0 s: 0 m^3/s, 10 ms: 1e-4 m^3/s, 20 ms: 1e-4 m^3/s, 30 ms: 0 m^3/s]
+Sf PUMP  flow = Qp
+C  C1    C = Ca
+R  R1    Q = P/R
+bond PUMP -> 0:J [b1: P / Qs]
+bond J -> C1 [b2: P / Qc]
+bond J -> R1 [b3: P / Q]
+";
+    let derived = hydrobond::derive_source("profile.hbm", text).expect("derives");
+    let config = SimulationConfig {
+        t_end: 0.05,
+        points: 51,
+        solve: hydrobond::solve::Config::with_tolerances(1e-9, 1e-6),
+        ..SimulationConfig::default()
+    };
+    let sim = simulate(&derived, &config).expect("simulates");
+    assert_eq!(sim.trajectory.stops, [0.01, 0.02, 0.03]);
+    let p = sim.column("P").expect("pressure column");
+    let (q, r, tau): (f64, f64, f64) = (1e-4, 1e10, 1e-2);
+    let p_at = |t: f64| p[(t * 1000.0_f64).round() as usize];
+    for t in [0.012_f64, 0.015, 0.02] {
+        let decay = (-(t - 0.01) / tau).exp();
+        let exact = q * r * (1.0 - decay) + p_at(0.01) * decay;
+        assert!(
+            (p_at(t) - exact).abs() < 1e-6 * q * r,
+            "t = {t}: {} vs {exact}",
+            p_at(t)
+        );
+    }
+}
