@@ -189,8 +189,19 @@ fn series_orifices() -> StateModel {
 fn newton_solves_a_nonlinear_loop_inside_the_rhs() {
     let model = series_orifices();
     let (q, k1, k2, c) = (1e-4, 2e-5, 3e-5, 1e-11);
-    for backend in BACKENDS {
-        let m = compiled(&model, backend);
+    // Both with the model's divisions and with `1/C` hoisted into the prelude (the default),
+    // which rewrites the RHS, the loop's residual and the sensitivity the Jacobian goes through.
+    let configs = BACKENDS.into_iter().flat_map(|backend| {
+        [true, false].map(|keep_divisions| ModelConfig {
+            keep_divisions,
+            ..ModelConfig::with_backend(backend)
+        })
+    });
+    for config in configs {
+        let backend = config.compile.backend;
+        let m = CompiledModel::new(&model, &config).expect("the fixture compiles");
+        let hoisted = m.parameter_names().iter().any(|n| n == "1/C");
+        assert_eq!(hoisted, !config.keep_divisions);
         let mut ws = m.workspace();
         let p = parameters(&m, &mut ws);
         assert_eq!(m.unknown_names(), ["p0"]);
