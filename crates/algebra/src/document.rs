@@ -30,9 +30,23 @@ pub struct StateModelDocument {
     pub algebraic_loops: Vec<String>,
     /// What was done about storage in derivative causality, in model terms.
     pub eliminations: Vec<String>,
-    /// Zero-crossing functions where a law switches: `{ "name": origin law, "value": g }`.
+    /// Where a law switches: `{ "name": origin law, "value": g, "at": time }`, `at` present
+    /// for a switch at a time known from the parameters (a stop time), absent for a
+    /// zero-crossing of the state.
     #[serde(default)]
-    pub events: Vec<NamedExpression>,
+    pub events: Vec<SwitchEntry>,
+}
+
+/// One switching function of the document.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SwitchEntry {
+    /// The law it comes from, printed.
+    pub name: String,
+    /// The function `g`; the law switches where it crosses zero.
+    pub value: String,
+    /// When `g = t − at` with `at` an expression of parameters only: `at`, the stop time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<String>,
 }
 
 /// One state.
@@ -201,9 +215,10 @@ impl StateModel {
             events: self
                 .events
                 .iter()
-                .map(|e| NamedExpression {
+                .map(|e| SwitchEntry {
                     name: e.origin.clone(),
                     value: text(pool, e.value),
+                    at: e.at.map(|at| text(pool, at)),
                 })
                 .collect(),
         }
@@ -214,6 +229,18 @@ impl StateModel {
 mod tests {
     use crate::fixtures;
     use std::collections::HashMap;
+
+    /// The spool ramp's corners are switches at known times: the document gives them `at`.
+    #[test]
+    fn ramp_corners_are_stop_times_in_the_document() {
+        let set = fixtures::valve_cylinder_load().derive();
+        let model = crate::reduce(&set).unwrap();
+        let doc = model.document();
+        let at: Vec<Option<&str>> = doc.events.iter().map(|e| e.at.as_deref()).collect();
+        assert_eq!(at, [Some("0"), Some("0.05")], "{:?}", doc.events);
+        let json = serde_json::to_string(&doc.events).unwrap();
+        assert!(json.contains(r#""at":"0.05""#), "{json}");
+    }
 
     /// Every expression text in the document parses back to an expression that evaluates
     /// equal to the model's own, at a seeded random point.

@@ -126,7 +126,7 @@ mod variables;
 pub use derive::{DeriveConfig, PositionRequest, derive, derive_with};
 pub use document::{
     ImplicitBlockEntry, JacobianEntry, NamedExpression, OutputEntry, ParameterEntry, StateEntry,
-    StateModelDocument,
+    StateModelDocument, SwitchEntry,
 };
 pub use equations::{
     CountCheck, Definition, Equation, EquationKind, EquationSet, Form, ParameterValue,
