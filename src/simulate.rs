@@ -171,6 +171,24 @@ impl Rhs for ModelRhs<'_> {
             .map_err(rhs_error)
     }
 
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        match self
+            .model
+            .dopri5_stages(times, x, k1, &self.parameters, tolerances, out)
+        {
+            Ok(true) => Some(Ok(())),
+            Ok(false) => None,
+            Err(e) => Some(Err(rhs_error(e))),
+        }
+    }
+
     fn stop_times(&self) -> Vec<f64> {
         let mut times = vec![0.0; self.model.n_stop_times()];
         let mut ws = self.workspace.borrow_mut();

@@ -86,8 +86,11 @@ fn jit_interpreter_and_stiff_solver_agree() {
     };
     let jit = run(Backend::Jit, hydrobond::solve::Solver::Dopri5);
     let interp = run(Backend::Interpreter, hydrobond::solve::Solver::Dopri5);
-    // The interpreter is bit-identical to the JIT, so the whole run is.
+    // The interpreter is bit-identical to the JIT, so the whole run is; and the JIT run's
+    // Dormand–Prince stages are the fused compiled ones, the interpreter's six calls each.
     assert_eq!(jit.rows, interp.rows);
+    assert!(jit.trajectory.stats.fused_attempts > 0);
+    assert_eq!(interp.trajectory.stats.fused_attempts, 0);
     let stiff = run(Backend::Jit, hydrobond::solve::Solver::Stiff);
     let (a, b) = (
         jit.column("Xm_dot").unwrap(),

@@ -27,6 +27,42 @@ use std::sync::Mutex;
 /// The machine-code signature of every compiled function: `(t, x, p, z, out)`.
 pub(crate) type RawFn = unsafe extern "C" fn(f64, *const f64, *const f64, *const f64, *mut f64);
 
+/// The machine-code signature of a fused Dormand–Prince attempt (see [`Body::Dopri5`]):
+/// `(t, h, t_right, x, k1, p, rtol, atol, out)`.
+pub(crate) type StepFn = unsafe extern "C" fn(
+    f64,
+    f64,
+    f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *mut f64,
+);
+
+/// What one compiled function computes.
+#[derive(Clone, Copy)]
+pub(crate) enum Body<'t> {
+    /// The tape itself, with the [`RawFn`] signature.
+    Tape(&'t Tape),
+    /// The six new stages of one Dormand–Prince 5(4) attempt with this right-hand-side tape
+    /// inlined six times, the states kept in registers between stages (no call, no memory
+    /// round trip on the chain from one stage to the next), with the [`StepFn`] signature. It
+    /// writes `k2 … k7` (`6n`), the 5th-order solution `y1` (`n`) and the sum of squares of
+    /// the scaled error (1) to `out`, in exactly the operation order of `solve`'s Dopri5, so
+    /// the two agree bit for bit.
+    Dopri5(&'t Tape),
+}
+
+impl<'t> Body<'t> {
+    fn tape(self) -> &'t Tape {
+        match self {
+            Body::Tape(t) | Body::Dopri5(t) => t,
+        }
+    }
+}
+
 /// How hard Cranelift optimises.
 ///
 /// On straight-line right-hand sides `Speed` gains nothing measurable and costs compile time
@@ -58,6 +94,8 @@ pub(crate) struct JitProgram {
     /// One entry per tape; `None` for a tape with no outputs (nothing to run, so nothing is
     /// compiled: each function costs Cranelift time, and models often have no events).
     pub(crate) functions: Vec<Option<RawFn>>,
+    /// One entry per body; `Some` for a [`Body::Dopri5`].
+    pub(crate) steps: Vec<Option<StepFn>>,
     /// The module owning the code pages (declared before the tables, so the code is freed
     /// before the data it reads). Never locked: the mutex only makes the owner `Sync`
     /// (`JITModule` holds a `RefCell`), since nothing touches the module after compilation.
@@ -88,9 +126,9 @@ impl Drop for OwnedModule {
     }
 }
 
-/// Compile `tapes` into one module.
+/// Compile `bodies` into one module.
 pub(crate) fn compile(
-    tapes: &[Tape],
+    bodies: &[Body<'_>],
     opt_level: OptLevel,
     verify: bool,
 ) -> Result<JitProgram, CodegenError> {
@@ -102,17 +140,19 @@ pub(crate) fn compile(
     let mut owned = OwnedModule(ManuallyDrop::new(JITModule::new(builder)));
     let module: &mut JITModule = &mut owned.0;
     // Every table of every tape, made before any address is taken, then never changed.
-    let tables: Box<[Table]> = tapes
+    let tables: Box<[Table]> = bodies
         .iter()
-        .flat_map(|t| t.tables.iter().cloned())
+        .flat_map(|b| b.tape().tables.iter().cloned())
         .collect();
     let mut next_table = 0;
-    let mut ids = Vec::with_capacity(tapes.len());
+    let mut ids = Vec::with_capacity(bodies.len());
     let mut ctx = module.make_context();
     let mut builder_context = FunctionBuilderContext::new();
     let mut imports: HashMap<Import, FuncId> = HashMap::new();
     let signature = entry_signature(module);
-    for (index, tape) in tapes.iter().enumerate() {
+    let step_signature = step_signature(module);
+    for (index, &body) in bodies.iter().enumerate() {
+        let tape = body.tape();
         if tape.outputs.is_empty() {
             ids.push(None);
             continue;
@@ -126,8 +166,12 @@ pub(crate) fn compile(
             function: tape.name.clone(),
             message: e.to_string(),
         };
+        let signature = match body {
+            Body::Tape(_) => &signature,
+            Body::Dopri5(_) => &step_signature,
+        };
         let id = module
-            .declare_function(&format!("hydrobond_fn{index}"), Linkage::Local, &signature)
+            .declare_function(&format!("hydrobond_fn{index}"), Linkage::Local, signature)
             .map_err(cranelift_error)?;
         ctx.func.signature = signature.clone();
         ctx.func.name = UserFuncName::user(0, id.as_u32());
@@ -137,14 +181,24 @@ pub(crate) fn compile(
             refs: HashMap::new(),
         };
         let target = refs.module.target_config();
-        emit(
-            &mut ctx.func,
-            &mut builder_context,
-            tape,
-            &mut refs,
-            &table_addresses,
-            target,
-        )?;
+        match body {
+            Body::Tape(_) => emit(
+                &mut ctx.func,
+                &mut builder_context,
+                tape,
+                &mut refs,
+                &table_addresses,
+                target,
+            )?,
+            Body::Dopri5(_) => emit_dopri5(
+                &mut ctx.func,
+                &mut builder_context,
+                tape,
+                &mut refs,
+                &table_addresses,
+                target,
+            )?,
+        }
         module
             .define_function(id, &mut ctx)
             .map_err(cranelift_error)?;
@@ -158,17 +212,34 @@ pub(crate) fn compile(
             function: String::new(),
             message: e.to_string(),
         })?;
+    let code = |id: Option<FuncId>| id.map(|id| module.get_finalized_function(id));
     let functions = ids
         .iter()
-        .map(|&id| {
-            let code = module.get_finalized_function(id?);
+        .zip(bodies)
+        .map(|(&id, body)| match body {
             // SAFETY: `code` is the finalised entry of a function defined with
             // `entry_signature`, the C ABI of `RawFn` on this host.
-            Some(unsafe { std::mem::transmute::<*const u8, RawFn>(code) })
+            Body::Tape(_) => {
+                code(id).map(|c| unsafe { std::mem::transmute::<*const u8, RawFn>(c) })
+            }
+            Body::Dopri5(_) => None,
+        })
+        .collect();
+    let steps = ids
+        .iter()
+        .zip(bodies)
+        .map(|(&id, body)| match body {
+            Body::Tape(_) => None,
+            // SAFETY: `code` is the finalised entry of a function defined with
+            // `step_signature`, the C ABI of `StepFn` on this host.
+            Body::Dopri5(_) => {
+                code(id).map(|c| unsafe { std::mem::transmute::<*const u8, StepFn>(c) })
+            }
         })
         .collect();
     Ok(JitProgram {
         functions,
+        steps,
         _module: Mutex::new(owned),
         _tables: tables,
     })
@@ -208,6 +279,18 @@ fn entry_signature(module: &JITModule) -> Signature {
     let mut signature = module.make_signature();
     signature.params.push(AbiParam::new(types::F64));
     for _ in 0..4 {
+        signature.params.push(AbiParam::new(pointer));
+    }
+    signature
+}
+
+fn step_signature(module: &JITModule) -> Signature {
+    let pointer = module.target_config().pointer_type();
+    let mut signature = module.make_signature();
+    for _ in 0..3 {
+        signature.params.push(AbiParam::new(types::F64));
+    }
+    for _ in 0..6 {
         signature.params.push(AbiParam::new(pointer));
     }
     signature
@@ -409,6 +492,8 @@ fn emit(
         z: params[3],
         regs: Vec::with_capacity(tape.ops.len()),
         constants: HashMap::new(),
+        states: None,
+        parameters: HashMap::new(),
         name: &tape.name,
     };
     for op in &tape.ops {
@@ -421,6 +506,236 @@ fn emit(
         let value = e.regs[reg as usize];
         e.b.ins().store(MemFlagsData::trusted(), value, out, offset);
     }
+    e.b.ins().return_(&[]);
+    e.b.finalize(target);
+    Ok(())
+}
+
+/// The Dormand–Prince 5(4) tableau as `solve`'s Dopri5 uses it: per new stage its node `c`
+/// (`None`: evaluated at `t_right`, the step's end), the earlier stages' weights as a sum
+/// `Σ a_j·k_j` multiplied by `h` (`prefix`), and the newest stage's weight, multiplied as
+/// `(h·a)·k` last. Stage 3 is written `(x + (h·a31)·k1) + (h·a32)·k2` there, hence
+/// `split_first`.
+struct StageRow {
+    c: Option<f64>,
+    prefix: &'static [(usize, f64)],
+    split_first: bool,
+    last: (usize, f64),
+}
+
+const DOPRI5_ROWS: [StageRow; 6] = [
+    StageRow {
+        c: Some(1.0 / 5.0),
+        prefix: &[],
+        split_first: false,
+        last: (0, 1.0 / 5.0),
+    },
+    StageRow {
+        c: Some(3.0 / 10.0),
+        prefix: &[(0, 3.0 / 40.0)],
+        split_first: true,
+        last: (1, 9.0 / 40.0),
+    },
+    StageRow {
+        c: Some(4.0 / 5.0),
+        prefix: &[(0, 44.0 / 45.0), (1, -56.0 / 15.0)],
+        split_first: false,
+        last: (2, 32.0 / 9.0),
+    },
+    StageRow {
+        c: Some(8.0 / 9.0),
+        prefix: &[
+            (0, 19372.0 / 6561.0),
+            (1, -25360.0 / 2187.0),
+            (2, 64448.0 / 6561.0),
+        ],
+        split_first: false,
+        last: (3, -212.0 / 729.0),
+    },
+    StageRow {
+        c: None,
+        prefix: &[
+            (0, 9017.0 / 3168.0),
+            (1, -355.0 / 33.0),
+            (2, 46732.0 / 5247.0),
+            (3, 49.0 / 176.0),
+        ],
+        split_first: false,
+        last: (4, -5103.0 / 18656.0),
+    },
+    StageRow {
+        c: None,
+        prefix: &[
+            (0, 35.0 / 384.0),
+            (2, 500.0 / 1113.0),
+            (3, 125.0 / 192.0),
+            (4, -2187.0 / 6784.0),
+        ],
+        split_first: false,
+        last: (5, 11.0 / 84.0),
+    },
+];
+
+/// The embedded error weights `E1, E3 … E6` (times `h`, summed) and `E7` (as `(h·E7)·k7`).
+const DOPRI5_ERROR: ([(usize, f64); 5], (usize, f64)) = (
+    [
+        (0, 71.0 / 57600.0),
+        (2, -71.0 / 16695.0),
+        (3, 71.0 / 1920.0),
+        (4, -17253.0 / 339200.0),
+        (5, 22.0 / 525.0),
+    ],
+    (6, -1.0 / 40.0),
+);
+
+impl Emitter<'_, '_, '_> {
+    /// `h·Σ a_j·k_j[i]` summed left to right, or `(h·a)·k[i]` for a single term.
+    fn weighted(&mut self, h: Value, terms: &[(usize, f64)], k: &[Vec<Value>], i: usize) -> Value {
+        let mut sum: Option<Value> = None;
+        for &(j, a) in terms {
+            let a = self.constant(a);
+            let term = self.b.ins().fmul(a, k[j][i]);
+            sum = Some(match sum {
+                None => term,
+                Some(s) => self.b.ins().fadd(s, term),
+            });
+        }
+        let sum = sum.unwrap_or_else(|| self.constant(0.0));
+        self.b.ins().fmul(h, sum)
+    }
+
+    /// `(h·a)·k[j][i]`.
+    fn scaled(&mut self, h: Value, (j, a): (usize, f64), k: &[Vec<Value>], i: usize) -> Value {
+        let a = self.constant(a);
+        let ha = self.b.ins().fmul(h, a);
+        self.b.ins().fmul(ha, k[j][i])
+    }
+
+    /// The stage point of `row` for state `i`, in `solve`'s operation order.
+    fn stage_point(
+        &mut self,
+        row: &StageRow,
+        x: Value,
+        h: Value,
+        k: &[Vec<Value>],
+        i: usize,
+    ) -> Value {
+        let base = match row.prefix {
+            [] => x,
+            [first] if row.split_first => {
+                let t = self.scaled(h, *first, k, i);
+                self.b.ins().fadd(x, t)
+            }
+            terms => {
+                let t = self.weighted(h, terms, k, i);
+                self.b.ins().fadd(x, t)
+            }
+        };
+        let last = self.scaled(h, row.last, k, i);
+        self.b.ins().fadd(base, last)
+    }
+}
+
+/// Build the body of a fused Dormand–Prince attempt ([`Body::Dopri5`]) from the RHS tape.
+fn emit_dopri5(
+    func: &mut Function,
+    builder_context: &mut FunctionBuilderContext,
+    tape: &Tape,
+    imports: &mut ImportRefs<'_>,
+    table_addresses: &[i64],
+    target: TargetFrontendConfig,
+) -> Result<(), CodegenError> {
+    let n = tape.n_states;
+    let mut b = FunctionBuilder::new(func, builder_context);
+    let block = b.create_block();
+    b.append_block_params_for_function_params(block);
+    b.switch_to_block(block);
+    b.seal_block(block);
+    let params = b.block_params(block).to_vec();
+    let [t, h, t_right, x, k1, p, rtol, atol, out] = params[..] else {
+        return Err(CodegenError::InvalidExpression {
+            function: tape.name.clone(),
+            detail: "the fused step's signature has nine parameters".to_string(),
+        });
+    };
+    let mut e = Emitter {
+        b,
+        imports,
+        table_addresses,
+        pointer: target.pointer_type(),
+        t,
+        x,
+        p,
+        // A right-hand side with implicit unknowns is never fused (see `CompiledModel`).
+        z: x,
+        regs: Vec::with_capacity(tape.ops.len()),
+        constants: HashMap::new(),
+        states: None,
+        parameters: HashMap::new(),
+        name: &tape.name,
+    };
+    let index = |i: usize| u32::try_from(i).unwrap_or(u32::MAX);
+    let mut xs = Vec::with_capacity(n);
+    let mut first = Vec::with_capacity(n);
+    for i in 0..n {
+        xs.push(e.load(x, index(i))?);
+        first.push(e.load(k1, index(i))?);
+    }
+    let mut k: Vec<Vec<Value>> = vec![first];
+    let mut y1 = Vec::new();
+    for (s, row) in DOPRI5_ROWS.iter().enumerate() {
+        let point: Vec<Value> = (0..n)
+            .map(|i| e.stage_point(row, xs[i], h, &k, i))
+            .collect();
+        let time = match row.c {
+            Some(c) => {
+                let c = e.constant(c);
+                let ch = e.b.ins().fmul(c, h);
+                e.b.ins().fadd(t, ch)
+            }
+            None => t_right,
+        };
+        if s == DOPRI5_ROWS.len() - 1 {
+            y1.clone_from(&point);
+        }
+        e.t = time;
+        e.states = Some(point);
+        e.regs.clear();
+        for op in &tape.ops {
+            let value = e.op(*op)?;
+            e.regs.push(value);
+        }
+        let zero = e.constant(0.0);
+        let mut stage = vec![zero; n];
+        for &(reg, i) in &tape.outputs {
+            stage[i as usize] = e.regs[reg as usize];
+        }
+        for (i, &v) in stage.iter().enumerate() {
+            let offset = byte_offset(index(s * n + i), &tape.name)?;
+            e.b.ins().store(MemFlagsData::trusted(), v, out, offset);
+        }
+        k.push(stage);
+    }
+    // The embedded error and its weighted RMS sum, as `Ctx::error_norm` (before the root).
+    let (terms, last) = DOPRI5_ERROR;
+    let mut sum = e.constant(0.0);
+    for i in 0..n {
+        let offset = byte_offset(index(6 * n + i), &tape.name)?;
+        e.b.ins().store(MemFlagsData::trusted(), y1[i], out, offset);
+        let weighted = e.weighted(h, &terms, &k, i);
+        let newest = e.scaled(h, last, &k, i);
+        let err = e.b.ins().fadd(weighted, newest);
+        let (a, r) = (e.load(atol, index(i))?, e.load(rtol, index(i))?);
+        let (x_abs, y_abs) = (e.b.ins().fabs(xs[i]), e.b.ins().fabs(y1[i]));
+        let larger = e.b.ins().fmax(x_abs, y_abs);
+        let scaled_tol = e.b.ins().fmul(r, larger);
+        let sk = e.b.ins().fadd(a, scaled_tol);
+        let ratio = e.b.ins().fdiv(err, sk);
+        let square = e.b.ins().fmul(ratio, ratio);
+        sum = e.b.ins().fadd(sum, square);
+    }
+    let offset = byte_offset(index(7 * n), &tape.name)?;
+    e.b.ins().store(MemFlagsData::trusted(), sum, out, offset);
     e.b.ins().return_(&[]);
     e.b.finalize(target);
     Ok(())
@@ -449,6 +764,10 @@ struct Emitter<'a, 'f, 'm> {
     regs: Vec<Value>,
     /// `f64const`s by bits, so `0`, `1`, `-1` and NaN are materialised once.
     constants: HashMap<u64, Value>,
+    /// The states as values (a fused step's stage point) instead of loads from `x`.
+    states: Option<Vec<Value>>,
+    /// Parameters loaded so far (a fused step reads each once for its six stages).
+    parameters: HashMap<u32, Value>,
     name: &'a str,
 }
 
@@ -457,8 +776,18 @@ impl Emitter<'_, '_, '_> {
         Ok(match op {
             Op::Const(c) => self.constant(c),
             Op::Time => self.t,
-            Op::State(i) => self.load(self.x, i)?,
-            Op::Parameter(i) => self.load(self.p, i)?,
+            Op::State(i) => match &self.states {
+                Some(states) => states[i as usize],
+                None => self.load(self.x, i)?,
+            },
+            Op::Parameter(i) => match self.parameters.get(&i) {
+                Some(&v) => v,
+                None => {
+                    let v = self.load(self.p, i)?;
+                    self.parameters.insert(i, v);
+                    v
+                }
+            },
             Op::Unknown(i) => self.load(self.z, i)?,
             Op::Neg(a) => {
                 let a = self.reg(a);

@@ -119,7 +119,14 @@ pub struct CompiledModel {
     blocks: Vec<Block>,
     sensitivity: Option<Sensitivity>,
     newton: NewtonConfig,
+    /// The fused Dormand–Prince attempt (see [`dopri5_stages`](Self::dopri5_stages)).
+    fused: Option<Box<crate::jit::JitProgram>>,
 }
+
+/// The largest model whose right-hand side is also compiled into a fused Dormand–Prince
+/// attempt: six inlined copies of the RHS cost six times its compile time, and the gain (no
+/// call and no memory round trip between stages) matters for small, latency-bound models.
+const FUSED_MAX_STATES: usize = 32;
 
 const _: () = {
     const fn send_sync<T: Send + Sync>() {}
@@ -230,6 +237,20 @@ impl CompiledModel {
             None => None,
         };
         let program = builder.build(&config.compile)?;
+        let fused = match program.tape(rhs) {
+            Ok(tape)
+                if config.compile.backend == Backend::Jit
+                    && model.implicit.is_empty()
+                    && model.states.len() <= FUSED_MAX_STATES =>
+            {
+                Some(Box::new(crate::jit::compile(
+                    &[crate::jit::Body::Dopri5(tape)],
+                    config.compile.opt_level,
+                    config.compile.verify,
+                )?))
+            }
+            _ => None,
+        };
         let jacobian_pattern = total_pattern(&model.jacobian.pattern, sensitivity.as_ref());
         let direct_in_total = model
             .jacobian
@@ -264,6 +285,7 @@ impl CompiledModel {
             blocks,
             sensitivity,
             newton: config.newton,
+            fused,
         })
     }
 
@@ -451,6 +473,76 @@ impl CompiledModel {
             z: &ws.z,
         };
         self.program.eval(function, args, out, &mut ws.scratch)
+    }
+
+    /// Whether [`dopri5_stages`](Self::dopri5_stages) is available: the JIT back end, no
+    /// implicit blocks, at most 32 states.
+    pub fn has_dopri5_stages(&self) -> bool {
+        self.fused.is_some()
+    }
+
+    /// The six new stages of one Dormand–Prince 5(4) attempt of size `h` from `(t, x)`, in one
+    /// compiled function with the states in registers from stage to stage (six inlined copies
+    /// of the RHS): `k1 = f(t, x)` is given, the stages at the step's end are evaluated at
+    /// `t_right`. Writes `k2 … k7` (`6n` values, stage after stage), the 5th-order solution
+    /// `y1` (`n`) and `Σ ((err_i)/(atol_i + rtol_i·max(|x_i|, |y1_i|)))²` (1) to `out`
+    /// (length `7n + 1`), in the operation order of `solve`'s Dopri5, so the results are bit
+    /// for bit those of six [`rhs`](Self::rhs) calls and that method's stage sums.
+    ///
+    /// Returns `Ok(false)` (and writes nothing) when the model has no fused step (see
+    /// [`has_dopri5_stages`](Self::has_dopri5_stages)).
+    #[allow(clippy::too_many_arguments)]
+    pub fn dopri5_stages(
+        &self,
+        (t, h, t_right): (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        p_all: &[f64],
+        (rtol, atol): (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Result<bool, CodegenError> {
+        let Some(step) = self
+            .fused
+            .as_ref()
+            .and_then(|f| f.steps.first().copied().flatten())
+        else {
+            return Ok(false);
+        };
+        let n = self.n_states();
+        let checks = [
+            ("x", n, x.len()),
+            ("k1", n, k1.len()),
+            ("p_all", self.parameter_names.len(), p_all.len()),
+            ("rtol", n, rtol.len()),
+            ("atol", n, atol.len()),
+            ("out", 7 * n + 1, out.len()),
+        ];
+        if let Some(&(argument, expected, found)) = checks.iter().find(|(_, e, f)| e != f) {
+            return Err(CodegenError::LengthMismatch {
+                function: "dopri5_stages".to_string(),
+                argument: argument.to_string(),
+                expected,
+                found,
+            });
+        }
+        // SAFETY: the fused code reads `x`, `k1`, `rtol`, `atol` below `n`, `p_all` below the
+        // RHS layout's parameter count (the length of `p_all`), and writes `out` below
+        // `7n + 1`; every slice was just checked to be exactly that long, and the code stays
+        // mapped while `self` (which owns it) is borrowed.
+        unsafe {
+            step(
+                t,
+                h,
+                t_right,
+                x.as_ptr(),
+                k1.as_ptr(),
+                p_all.as_ptr(),
+                rtol.as_ptr(),
+                atol.as_ptr(),
+                out.as_mut_ptr(),
+            );
+        }
+        Ok(true)
     }
 
     /// Number of switching (zero-crossing) functions: where the model's laws switch branch

@@ -569,3 +569,138 @@ fn reciprocals_of_parameters_are_hoisted() {
         }
     }
 }
+
+/// `solve`'s Dopri5 stage sums, written out: the fused step must match them bit for bit.
+fn dopri5_by_calls(
+    m: &CompiledModel,
+    (t, h, t_right): (f64, f64, f64),
+    x: &[f64],
+    p: &[f64],
+    (rtol, atol): (&[f64], &[f64]),
+    ws: &mut Workspace,
+) -> Vec<f64> {
+    let n = x.len();
+    let f = |t: f64, y: &[f64], ws: &mut Workspace| {
+        let mut k = vec![0.0; n];
+        m.rhs(t, y, p, &mut k, ws).expect("lengths match");
+        k
+    };
+    let k1 = f(t, x, ws);
+    let y: Vec<f64> = (0..n).map(|i| x[i] + h * (1.0 / 5.0) * k1[i]).collect();
+    let k2 = f(t + (1.0 / 5.0) * h, &y, ws);
+    let y: Vec<f64> = (0..n)
+        .map(|i| (x[i] + h * (3.0 / 40.0) * k1[i]) + h * (9.0 / 40.0) * k2[i])
+        .collect();
+    let k3 = f(t + (3.0 / 10.0) * h, &y, ws);
+    let y: Vec<f64> = (0..n)
+        .map(|i| {
+            (x[i] + h * ((44.0 / 45.0) * k1[i] + (-56.0 / 15.0) * k2[i])) + h * (32.0 / 9.0) * k3[i]
+        })
+        .collect();
+    let k4 = f(t + (4.0 / 5.0) * h, &y, ws);
+    let y: Vec<f64> = (0..n)
+        .map(|i| {
+            (x[i]
+                + h * ((19372.0 / 6561.0) * k1[i]
+                    + (-25360.0 / 2187.0) * k2[i]
+                    + (64448.0 / 6561.0) * k3[i]))
+                + h * (-212.0 / 729.0) * k4[i]
+        })
+        .collect();
+    let k5 = f(t + (8.0 / 9.0) * h, &y, ws);
+    let y: Vec<f64> = (0..n)
+        .map(|i| {
+            (x[i]
+                + h * ((9017.0 / 3168.0) * k1[i]
+                    + (-355.0 / 33.0) * k2[i]
+                    + (46732.0 / 5247.0) * k3[i]
+                    + (49.0 / 176.0) * k4[i]))
+                + h * (-5103.0 / 18656.0) * k5[i]
+        })
+        .collect();
+    let k6 = f(t_right, &y, ws);
+    let y1: Vec<f64> = (0..n)
+        .map(|i| {
+            (x[i]
+                + h * ((35.0 / 384.0) * k1[i]
+                    + (500.0 / 1113.0) * k3[i]
+                    + (125.0 / 192.0) * k4[i]
+                    + (-2187.0 / 6784.0) * k5[i]))
+                + h * (11.0 / 84.0) * k6[i]
+        })
+        .collect();
+    let k7 = f(t_right, &y1, ws);
+    let mut sum = 0.0;
+    for i in 0..n {
+        let err = h
+            * ((71.0 / 57600.0) * k1[i]
+                + (-71.0 / 16695.0) * k3[i]
+                + (71.0 / 1920.0) * k4[i]
+                + (-17253.0 / 339200.0) * k5[i]
+                + (22.0 / 525.0) * k6[i])
+            + h * (-1.0 / 40.0) * k7[i];
+        let sk = atol[i] + rtol[i] * x[i].abs().max(y1[i].abs());
+        let r = err / sk;
+        sum += r * r;
+    }
+    let mut out: Vec<f64> = [k2, k3, k4, k5, k6, k7, y1].concat();
+    out.push(sum);
+    out
+}
+
+#[test]
+fn fused_dopri5_stages_match_six_rhs_calls_bit_for_bit() {
+    let model = fixtures::valve_cylinder();
+    let jit = CompiledModel::new(&model, &ModelConfig::with_backend(Backend::Jit)).unwrap();
+    let interp =
+        CompiledModel::new(&model, &ModelConfig::with_backend(Backend::Interpreter)).unwrap();
+    assert!(jit.has_dopri5_stages());
+    assert!(!interp.has_dopri5_stages());
+    let mut ws = jit.workspace();
+    let p = parameters(&jit, &mut ws);
+    let (rtol, atol) = ([1e-6, 1e-7, 1e-6], [1e-9, 1e-9, 1e-12]);
+    let mut out = vec![0.0; 7 * 3 + 1];
+    // Before, on and after the spool ramp's corners, with t_right just left of a corner.
+    for (t, h, x) in [
+        (0.0, 1e-3, [0.0, 0.0, 0.0]),
+        (0.009, 1e-3, [1e5, 0.01, 0.0]),
+        (0.03, 2.5e-4, [5e6, 0.2, 0.01]),
+        (0.059, 1e-3, [1.5e7, -0.1, 0.3]),
+    ] {
+        let t_right = if (t + h - 0.06f64).abs() < 1e-12 {
+            0.06f64.next_down()
+        } else {
+            t + h
+        };
+        let mut k1 = [0.0; 3];
+        jit.rhs(t, &x, &p, &mut k1, &mut ws).unwrap();
+        assert!(
+            jit.dopri5_stages((t, h, t_right), &x, &k1, &p, (&rtol, &atol), &mut out)
+                .unwrap()
+        );
+        let expected = dopri5_by_calls(&jit, (t, h, t_right), &x, &p, (&rtol, &atol), &mut ws);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&out), bits(&expected), "t = {t}");
+    }
+    // Wrong lengths are errors, and a model without the fused step says so.
+    let err = jit.dopri5_stages(
+        (0.0, 1e-3, 1e-3),
+        &[0.0; 2],
+        &[0.0; 3],
+        &p,
+        (&rtol, &atol),
+        &mut out,
+    );
+    assert!(err.is_err());
+    let mut ws_i = interp.workspace();
+    let p_i = parameters(&interp, &mut ws_i);
+    let none = interp.dopri5_stages(
+        (0.0, 1e-3, 1e-3),
+        &[0.0; 3],
+        &[0.0; 3],
+        &p_i,
+        (&rtol, &atol),
+        &mut out,
+    );
+    assert_eq!(none.ok(), Some(false));
+}

@@ -125,7 +125,7 @@ impl<'p> ProgramBuilder<'p> {
     pub fn build(self, config: &CompileConfig) -> Result<Program, CodegenError> {
         let jit = match config.backend {
             Backend::Jit => Some(Box::new(jit::compile(
-                &self.tapes,
+                &self.tapes.iter().map(jit::Body::Tape).collect::<Vec<_>>(),
                 config.opt_level,
                 config.verify,
             )?)),
@@ -219,7 +219,7 @@ impl Program {
         self.tape(f).map(|t| t.ops.len())
     }
 
-    fn tape(&self, f: FunctionId) -> Result<&Tape, CodegenError> {
+    pub(crate) fn tape(&self, f: FunctionId) -> Result<&Tape, CodegenError> {
         self.tapes.get(f.0).ok_or(CodegenError::UnknownFunction {
             index: f.0,
             count: self.tapes.len(),

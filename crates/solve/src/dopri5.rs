@@ -6,7 +6,7 @@
 //! after a rejection), Hairer's initial step, and the 4th-order continuous extension (Shampine's
 //! coefficients) for output and event location, built lazily only for steps that need it.
 
-use crate::error::Failure;
+use crate::error::{Failure, Quantity, first_non_finite};
 use crate::rhs::Rhs;
 use crate::stepper::{Ctx, Stepper, end_stage_time};
 
@@ -77,6 +77,11 @@ pub(crate) struct Dopri5 {
     /// Dense output coefficients `x_prev + θ(r1 + (1−θ)(r2 + θ(r3 + (1−θ) r4)))`.
     r: [Vec<f64>; 4],
     dense_ready: bool,
+    /// Whether to ask the right-hand side for fused stages ([`Rhs::dopri5_stages`]) first;
+    /// cleared at the first `None`.
+    try_fused: bool,
+    /// The fused stages' output: `k2 … k7`, `y1`, the error's sum of squares.
+    fused: Vec<f64>,
 }
 
 impl Dopri5 {
@@ -97,6 +102,8 @@ impl Dopri5 {
             tmp: v(),
             r: std::array::from_fn(|_| v()),
             dense_ready: false,
+            try_fused: true,
+            fused: vec![0.0; 7 * n + 1],
         }
     }
 
@@ -109,6 +116,12 @@ impl Dopri5 {
         h: f64,
         t_right: f64,
     ) -> Result<f64, Failure> {
+        if self.try_fused {
+            match self.attempt_fused(ctx, h, t_right) {
+                Some(result) => return result,
+                None => self.try_fused = false,
+            }
+        }
         let t = self.t;
         let n = self.x.len();
         // Re-slicing every vector to `n` once lets the compiler drop the bounds checks below. Each
@@ -157,6 +170,56 @@ impl Dopri5 {
                 + h * E7 * k7[i];
         }
         Ok(ctx.error_norm(y, x, y1))
+    }
+
+    /// [`attempt`](Self::attempt) through [`Rhs::dopri5_stages`]; `None` when the right-hand
+    /// side has no fused stages. The same stages, solution and error norm (bit for bit), the same
+    /// failures (the first non-finite stage, at its time).
+    fn attempt_fused<R: Rhs + ?Sized>(
+        &mut self,
+        ctx: &mut Ctx<'_, R>,
+        h: f64,
+        t_right: f64,
+    ) -> Option<Result<f64, Failure>> {
+        let (t, n) = (self.t, self.x.len());
+        let tolerances = (&ctx.settings.rtol[..], &ctx.settings.atol[..]);
+        let given = ctx.rhs.dopri5_stages(
+            (t, h, t_right),
+            &self.x,
+            &self.k[0],
+            tolerances,
+            &mut self.fused,
+        )?;
+        ctx.stats.rhs_calls += 6;
+        ctx.stats.fused_attempts += 1;
+        if let Err(e) = given {
+            return Some(Err(Failure::Rhs {
+                t,
+                message: e.message().to_owned(),
+            }));
+        }
+        let times = [
+            t + C2 * h,
+            t + C3 * h,
+            t + C4 * h,
+            t + C5 * h,
+            t_right,
+            t_right,
+        ];
+        for (s, stage_time) in times.into_iter().enumerate() {
+            let stage = &self.fused[s * n..(s + 1) * n];
+            if let Some((i, value)) = first_non_finite(stage) {
+                return Some(Err(Failure::NonFinite {
+                    t: stage_time,
+                    quantity: Quantity::Derivative(i),
+                    value,
+                }));
+            }
+            self.k[s + 1].copy_from_slice(stage);
+        }
+        self.y1.copy_from_slice(&self.fused[6 * n..7 * n]);
+        let norm = (self.fused[7 * n] / n.max(1) as f64).sqrt();
+        Some(Ok(if norm.is_nan() { f64::INFINITY } else { norm }))
     }
 
     /// Builds the dense output coefficients of the last accepted step.

@@ -117,6 +117,28 @@ pub trait Rhs {
         Ok(())
     }
 
+    /// The six new stages of one Dormand–Prince 5(4) attempt in one call, for a right-hand
+    /// side that can fuse them (a compiled model keeps the states in registers from stage to
+    /// stage, with no call and no memory round trip on the chain). `None` (the default) when it
+    /// cannot; the method then calls [`eval`](Rhs::eval) six times.
+    ///
+    /// `(t, h, t_right)`: the step's start, size, and the time of its end stages; `k1 = f(t, x)`;
+    /// `(rtol, atol)` per state. Writes `k2 … k7` (`6n` values, stage after stage), the
+    /// 5th-order solution `y1` (`n`) and `Σ (err_i/(atol_i + rtol_i·max(|x_i|, |y1_i|)))²`
+    /// (1) to `out`, which has `7n + 1` entries. The result must be what `solve`'s Dopri5
+    /// computes from six `eval` calls, in the same operation order.
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        let _ = (times, x, k1, tolerances, out);
+        None
+    }
+
     /// Times known before the solve at which `f` is not smooth in `t`: the corners of a ramp
     /// input, the jump of a step input, the breakpoints of a table of time (seconds; any order,
     /// repeats allowed). Empty by default.
@@ -173,6 +195,16 @@ impl<R: Rhs + ?Sized> Rhs for &R {
     }
     fn stop_times(&self) -> Vec<f64> {
         (**self).stop_times()
+    }
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Option<Result<(), RhsError>> {
+        (**self).dopri5_stages(times, x, k1, tolerances, out)
     }
     fn state_names(&self) -> Vec<String> {
         (**self).state_names()

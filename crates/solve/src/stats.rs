@@ -15,6 +15,11 @@ pub struct Stats {
     /// slope at the current point, such as the strict orifice law `ssqrt(ΔP)` at `ΔP = 0`.
     #[serde(default)]
     pub difference_fallbacks: u64,
+    /// Dormand–Prince attempts whose six stages the right-hand side computed in one fused call
+    /// ([`Rhs::dopri5_stages`](crate::Rhs::dopri5_stages)); their evaluations are counted in
+    /// [`rhs_calls`](Self::rhs_calls) too.
+    #[serde(default)]
+    pub fused_attempts: u64,
     /// LU factorisations of the stiff method's iteration matrix `I/(hγ) − J`.
     pub lu_factorisations: u64,
     /// Of [`lu_factorisations`](Self::lu_factorisations), those done by the sparse LU (faer, on
