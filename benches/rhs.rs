@@ -170,6 +170,24 @@ impl solve::Rhs for JitRhs<'_> {
         Some(result.map_err(|e| solve::RhsError::new(e.to_string())))
     }
 
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Option<Result<(), solve::RhsError>> {
+        let fused = self
+            .model
+            .dopri5_stages(times, x, k1, self.p, tolerances, out);
+        match fused {
+            Ok(true) => Some(Ok(())),
+            Ok(false) => None,
+            Err(e) => Some(Err(solve::RhsError::new(e.to_string()))),
+        }
+    }
+
     fn stop_times(&self) -> Vec<f64> {
         let mut times = vec![0.0; self.model.n_stop_times()];
         self.model
@@ -186,7 +204,8 @@ impl solve::Rhs for JitRhs<'_> {
 /// One full simulation of the model: 0–0.5 s (the spool ramps over 10–60 ms; the 1.1 kHz
 /// hydraulic mode has decayed and the velocity settled by 0.5 s), rtol 1e-6, atol 1e-9, output
 /// every millisecond, from the model's initial state; ns per simulation. Steps land on the
-/// spool ramp's corners (the compiled model's stop times), as in `hydrobond simulate`.
+/// spool ramp's corners (the compiled model's stop times) and Dopri5 takes the fused compiled
+/// stages, as in `hydrobond simulate`.
 fn full_simulation(c: &mut Criterion) {
     let model = state_model(MODEL);
     let jit = compiled(&model, Backend::Jit);

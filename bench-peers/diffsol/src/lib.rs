@@ -114,6 +114,21 @@ pub trait Equations {
     fn jacobian(&self, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]);
     /// The counters this wrapper increments.
     fn counters(&self) -> &Counters;
+    /// hydrobond's fused Dormand–Prince stages (`solve::Rhs::dopri5_stages`), where the
+    /// equations have them: the JIT does, the hand-written equations do not. Counts six RHS
+    /// calls.
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        p: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> bool {
+        let _ = (times, x, k1, p, tolerances, out);
+        false
+    }
 }
 
 /// hydrobond's JIT RHS and Jacobian with their workspace.
@@ -135,6 +150,25 @@ impl<'m> Jit<'m> {
 }
 
 impl Equations for Jit<'_> {
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        p: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> bool {
+        match self.model.dopri5_stages(times, x, k1, p, tolerances, out) {
+            Ok(true) => {
+                self.counters.rhs.set(self.counters.rhs.get() + 6);
+                true
+            }
+            Ok(false) => false,
+            Err(e) => panic!("JIT dopri5_stages: {e}"),
+        }
+    }
+
     #[inline]
     fn rhs(&self, t: f64, x: &[f64], p: &[f64], dxdt: &mut [f64]) {
         self.counters.rhs.set(self.counters.rhs.get() + 1);
@@ -231,6 +265,19 @@ impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
 
     fn stop_times(&self) -> Vec<f64> {
         self.stops.to_vec()
+    }
+
+    fn dopri5_stages(
+        &self,
+        times: (f64, f64, f64),
+        x: &[f64],
+        k1: &[f64],
+        tolerances: (&[f64], &[f64]),
+        out: &mut [f64],
+    ) -> Option<Result<(), solve::RhsError>> {
+        self.eq
+            .dopri5_stages(times, x, k1, self.p, tolerances, out)
+            .then_some(Ok(()))
     }
 }
 
