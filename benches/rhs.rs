@@ -138,6 +138,19 @@ fn compile_time(c: &mut Criterion) {
     group.bench_function("state_model_to_jit", |bench| {
         bench.iter(|| compiled(black_box(&model), Backend::Jit))
     });
+    // The same plus the fused Dormand–Prince stages, which compile on their first call.
+    group.bench_function("state_model_to_jit_with_fused_stages", |bench| {
+        bench.iter(|| {
+            let jit = compiled(black_box(&model), Backend::Jit);
+            let n = jit.n_states();
+            let p = vec![0.0; jit.parameter_names().len()];
+            let (x, tol, mut out) = (vec![0.0; n], vec![1e-6; n], vec![0.0; 7 * n + 1]);
+            let times = (0.0, 1e-3, 1e-3);
+            let done = jit.dopri5_stages(times, &x, &x, &p, (&tol, &tol), &mut out);
+            assert_eq!(done.ok(), Some(true));
+            jit
+        })
+    });
     group.bench_function("state_model_to_interpreter", |bench| {
         bench.iter(|| compiled(black_box(&model), Backend::Interpreter))
     });

@@ -31,7 +31,9 @@ pub use report;
 pub use solve;
 
 mod simulate;
-pub use simulate::{Column, SimulateError, Simulation, SimulationConfig, simulate};
+pub use simulate::{
+    Column, FUSE_AFTER_CALLS, SimulateError, Simulation, SimulationConfig, simulate,
+};
 
 use std::path::Path;
 

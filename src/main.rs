@@ -294,6 +294,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         } else {
             hydrobond::codegen::Backend::Jit
         },
+        ..hydrobond::SimulationConfig::default()
     };
     let sim = hydrobond::simulate(&derived, &config).map_err(|e| match e {
         hydrobond::SimulateError::UnknownParameter { .. } | hydrobond::SimulateError::Config(_) => {

@@ -25,6 +25,10 @@ pub struct SimulationConfig {
     pub parameters: BTreeMap<String, f64>,
     /// JIT (default) or the reference interpreter.
     pub backend: Backend,
+    /// After how many RHS evaluations Dormand–Prince switches to the compiled model's fused
+    /// stages (default [`FUSE_AFTER_CALLS`]; `None`: never; `Some(0)`: from the first step).
+    /// The results are the same bit for bit; only the time changes.
+    pub fuse_after: Option<u64>,
 }
 
 impl Default for SimulationConfig {
@@ -36,6 +40,7 @@ impl Default for SimulationConfig {
             solve: solve::Config::default(),
             parameters: BTreeMap::new(),
             backend: Backend::Jit,
+            fuse_after: Some(FUSE_AFTER_CALLS),
         }
     }
 }
@@ -92,7 +97,18 @@ struct ModelRhs<'m> {
     parameters: Vec<f64>,
     workspace: RefCell<Workspace>,
     autonomous: bool,
+    /// RHS evaluations so far, and after how many to take the fused stages.
+    calls: std::cell::Cell<u64>,
+    fuse_after: Option<u64>,
 }
+
+/// Dormand–Prince takes the compiled model's fused stages (`CompiledModel::dopri5_stages`)
+/// only after this many evaluations in one simulation. Their code compiles on first use, about
+/// 1 ms for the valve–cylinder model (`cargo bench --bench rhs`, `state_model_to_jit` against
+/// `state_model_to_jit_with_fused_stages`), and saves about 12 ns per evaluation
+/// (`bench-peers/diffsol`: 66.3–67.1 µs against 53.9 µs for 2 002 evaluations), so it pays
+/// after roughly 10⁵ evaluations; the results are the same bit for bit either way.
+pub const FUSE_AFTER_CALLS: u64 = 100_000;
 
 /// Whether the state model's right-hand side reads time: through `t` itself or an input.
 fn is_autonomous(state: &algebra::StateModel) -> bool {
@@ -118,6 +134,7 @@ impl Rhs for ModelRhs<'_> {
     }
 
     fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), RhsError> {
+        self.calls.set(self.calls.get() + 1);
         let mut ws = self.workspace.borrow_mut();
         self.model
             .rhs(t, x, &self.parameters, dxdt, &mut ws)
@@ -179,6 +196,13 @@ impl Rhs for ModelRhs<'_> {
         tolerances: (&[f64], &[f64]),
         out: &mut [f64],
     ) -> Option<Result<(), RhsError>> {
+        let due = self
+            .fuse_after
+            .is_some_and(|after| self.calls.get() >= after);
+        if !due || !self.model.has_dopri5_stages() {
+            return None;
+        }
+        self.calls.set(self.calls.get() + 6);
         match self
             .model
             .dopri5_stages(times, x, k1, &self.parameters, tolerances, out)
@@ -225,6 +249,8 @@ pub fn simulate(derived: &Derived, config: &SimulationConfig) -> Result<Simulati
         parameters,
         workspace: RefCell::new(model.workspace()),
         autonomous: is_autonomous(&derived.state),
+        calls: std::cell::Cell::new(0),
+        fuse_after: config.fuse_after,
     };
     let grid = solve::uniform_grid(0.0, config.t_end, config.points);
     let trajectory = solve::solve(

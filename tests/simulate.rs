@@ -80,6 +80,8 @@ fn jit_interpreter_and_stiff_solver_agree() {
                 atol: hydrobond::solve::Tolerance::Scalar(1e-12),
                 ..Default::default()
             },
+            // The fused stages from the first step (by default only for long runs).
+            fuse_after: Some(0),
             ..SimulationConfig::default()
         };
         simulate(&derived, &config).expect("simulates")
@@ -267,4 +269,45 @@ bond J -> R1 [b3: P / Q]
             p_at(t)
         );
     }
+}
+
+/// The fused Dormand–Prince stages change the time, never the result: never, from the first
+/// step, or switched on mid-run, the trajectory is the same bit for bit.
+#[test]
+fn fused_stages_from_the_start_midway_or_never_give_the_same_run() {
+    let derived = valve_cylinder();
+    let run = |fuse_after| {
+        let config = SimulationConfig {
+            t_end: 0.2,
+            points: 201,
+            fuse_after,
+            ..SimulationConfig::default()
+        };
+        simulate(&derived, &config).expect("simulates")
+    };
+    let (never, midway, always) = (run(None), run(Some(500)), run(Some(0)));
+    let attempts = |s: &hydrobond::Simulation| s.trajectory.stats.steps_attempted();
+    assert_eq!(never.trajectory.stats.fused_attempts, 0);
+    let part = midway.trajectory.stats.fused_attempts;
+    assert!(
+        part > 0 && part < attempts(&midway),
+        "{part} of {}",
+        attempts(&midway)
+    );
+    // Every attempt after the first step's start (the initial step costs two single calls).
+    assert!(always.trajectory.stats.fused_attempts + 1 >= attempts(&always));
+    assert_eq!(never.rows, midway.rows);
+    assert_eq!(never.rows, always.rows);
+    assert_eq!(
+        never.trajectory.stats.rhs_calls,
+        always.trajectory.stats.rhs_calls
+    );
+    // A short run does not pay for compiling them by default.
+    assert_eq!(
+        run(Some(hydrobond::FUSE_AFTER_CALLS))
+            .trajectory
+            .stats
+            .fused_attempts,
+        0
+    );
 }

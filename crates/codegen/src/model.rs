@@ -119,8 +119,18 @@ pub struct CompiledModel {
     blocks: Vec<Block>,
     sensitivity: Option<Sensitivity>,
     newton: NewtonConfig,
-    /// The fused Dormand–Prince attempt (see [`dopri5_stages`](Self::dopri5_stages)).
-    fused: Option<Box<crate::jit::JitProgram>>,
+    /// The fused Dormand–Prince attempt (see [`dopri5_stages`](Self::dopri5_stages)), for an
+    /// eligible model: compiled on first use, because six inlined copies of the RHS cost more
+    /// Cranelift time than everything else of the model (1.0–1.2 ms against 0.4 ms for the
+    /// valve–cylinder model), which only a Dormand–Prince solve earns back.
+    fused: Option<Fused>,
+}
+
+/// A fused Dormand–Prince attempt, compiled on first use.
+#[derive(Debug)]
+struct Fused {
+    config: CompileConfig,
+    code: std::sync::OnceLock<Result<Box<crate::jit::JitProgram>, CodegenError>>,
 }
 
 /// The largest model whose right-hand side is also compiled into a fused Dormand–Prince
@@ -237,20 +247,13 @@ impl CompiledModel {
             None => None,
         };
         let program = builder.build(&config.compile)?;
-        let fused = match program.tape(rhs) {
-            Ok(tape)
-                if config.compile.backend == Backend::Jit
-                    && model.implicit.is_empty()
-                    && model.states.len() <= FUSED_MAX_STATES =>
-            {
-                Some(Box::new(crate::jit::compile(
-                    &[crate::jit::Body::Dopri5(tape)],
-                    config.compile.opt_level,
-                    config.compile.verify,
-                )?))
-            }
-            _ => None,
-        };
+        let eligible = config.compile.backend == Backend::Jit
+            && model.implicit.is_empty()
+            && model.states.len() <= FUSED_MAX_STATES;
+        let fused = eligible.then(|| Fused {
+            config: config.compile,
+            code: std::sync::OnceLock::new(),
+        });
         let jacobian_pattern = total_pattern(&model.jacobian.pattern, sensitivity.as_ref());
         let direct_in_total = model
             .jacobian
@@ -476,7 +479,7 @@ impl CompiledModel {
     }
 
     /// Whether [`dopri5_stages`](Self::dopri5_stages) is available: the JIT back end, no
-    /// implicit blocks, at most 32 states.
+    /// implicit blocks, at most 32 states. (It is compiled on its first call.)
     pub fn has_dopri5_stages(&self) -> bool {
         self.fused.is_some()
     }
@@ -490,7 +493,9 @@ impl CompiledModel {
     /// for bit those of six [`rhs`](Self::rhs) calls and that method's stage sums.
     ///
     /// Returns `Ok(false)` (and writes nothing) when the model has no fused step (see
-    /// [`has_dopri5_stages`](Self::has_dopri5_stages)).
+    /// [`has_dopri5_stages`](Self::has_dopri5_stages)). The first call compiles the fused code
+    /// (about a millisecond for a small model; the only call of a `CompiledModel` that
+    /// allocates), thread-safely, once for all threads.
     #[allow(clippy::too_many_arguments)]
     pub fn dopri5_stages(
         &self,
@@ -501,10 +506,22 @@ impl CompiledModel {
         (rtol, atol): (&[f64], &[f64]),
         out: &mut [f64],
     ) -> Result<bool, CodegenError> {
-        let Some(step) = self
-            .fused
+        let Some(fused) = &self.fused else {
+            return Ok(false);
+        };
+        let code = fused.code.get_or_init(|| {
+            let tape = self.program.tape(self.rhs)?;
+            let body = [crate::jit::Body::Dopri5(tape)];
+            let config = &fused.config;
+            crate::jit::compile(&body, config.opt_level, config.verify).map(Box::new)
+        });
+        let Some(step) = code
             .as_ref()
-            .and_then(|f| f.steps.first().copied().flatten())
+            .map_err(Clone::clone)?
+            .steps
+            .first()
+            .copied()
+            .flatten()
         else {
             return Ok(false);
         };

@@ -77,9 +77,6 @@ pub(crate) struct Dopri5 {
     /// Dense output coefficients `x_prev + θ(r1 + (1−θ)(r2 + θ(r3 + (1−θ) r4)))`.
     r: [Vec<f64>; 4],
     dense_ready: bool,
-    /// Whether to ask the right-hand side for fused stages ([`Rhs::dopri5_stages`]) first;
-    /// cleared at the first `None`.
-    try_fused: bool,
     /// The fused stages' output: `k2 … k7`, `y1`, the error's sum of squares.
     fused: Vec<f64>,
 }
@@ -102,7 +99,6 @@ impl Dopri5 {
             tmp: v(),
             r: std::array::from_fn(|_| v()),
             dense_ready: false,
-            try_fused: true,
             fused: vec![0.0; 7 * n + 1],
         }
     }
@@ -116,11 +112,9 @@ impl Dopri5 {
         h: f64,
         t_right: f64,
     ) -> Result<f64, Failure> {
-        if self.try_fused {
-            match self.attempt_fused(ctx, h, t_right) {
-                Some(result) => return result,
-                None => self.try_fused = false,
-            }
+        // Asked every attempt: a right-hand side may start offering them mid-solve.
+        if let Some(result) = self.attempt_fused(ctx, h, t_right) {
+            return result;
         }
         let t = self.t;
         let n = self.x.len();

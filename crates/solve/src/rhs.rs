@@ -120,7 +120,8 @@ pub trait Rhs {
     /// The six new stages of one Dormand–Prince 5(4) attempt in one call, for a right-hand
     /// side that can fuse them (a compiled model keeps the states in registers from stage to
     /// stage, with no call and no memory round trip on the chain). `None` (the default) when it
-    /// cannot; the method then calls [`eval`](Rhs::eval) six times.
+    /// cannot or will not for this attempt; the method then calls [`eval`](Rhs::eval) six
+    /// times. Asked before every attempt, so a right-hand side may start fusing mid-solve.
     ///
     /// `(t, h, t_right)`: the step's start, size, and the time of its end stages; `k1 = f(t, x)`;
     /// `(rtol, atol)` per state. Writes `k2 … k7` (`6n` values, stage after stage), the
