@@ -101,26 +101,126 @@ impl IterationMatrix {
     }
 }
 
+/// The largest system factorised by the hand-written LU below instead of nalgebra's.
+///
+/// nalgebra's generic LU was 37 % of a Rodas4 simulation of the 2-state valve–cylinder model
+/// (`perf`, `bench-peers/diffsol --profile hydrobond_stiff`): for a handful of states its
+/// generic, column-major, bounds-checked loops cost more than the arithmetic. Session 1
+/// measured the factorisation plus six solves at n = 3: 200 ns with nalgebra, 140 ns by hand.
+pub(crate) const SMALL_MAX_STATES: usize = 16;
+
 /// An LU factorisation whose storage is reused from one factorisation to the next.
 pub(crate) struct DenseLu {
     n: usize,
     lu: Option<LU<f64, Dyn, Dyn>>,
     spare: Option<DMatrix<f64>>,
+    /// For `n ≤ SMALL_MAX_STATES`: `L` (unit, below the diagonal) and `U` in place, row-major,
+    /// the row permutation, and whether they hold a usable factorisation.
+    small: Option<SmallLu>,
+}
+
+/// Doolittle LU with partial pivoting, row-major, for a few states (no allocation per
+/// factorisation).
+struct SmallLu {
+    a: Vec<f64>,
+    /// Row `k` was swapped with row `swaps[k]` at step `k` (LAPACK's `ipiv`), so a solve
+    /// permutes the right-hand side in place.
+    swaps: Vec<usize>,
+    /// `1/U_kk`: a solve multiplies (a division's latency would sit on every stage's chain).
+    inv_diag: Vec<f64>,
+    ok: bool,
+}
+
+impl SmallLu {
+    fn factor(&mut self, n: usize) -> bool {
+        let a = &mut self.a;
+        for k in 0..n {
+            // Partial pivoting: the largest |a_ik| at or below the diagonal.
+            let mut pivot = k;
+            let mut largest = a[k * n + k].abs();
+            for i in k + 1..n {
+                let v = a[i * n + k].abs();
+                if v > largest {
+                    largest = v;
+                    pivot = i;
+                }
+            }
+            if !(largest > 0.0 && largest.is_finite()) {
+                self.ok = false;
+                return false;
+            }
+            self.swaps[k] = pivot;
+            if pivot != k {
+                for j in 0..n {
+                    a.swap(k * n + j, pivot * n + j);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            self.inv_diag[k] = inv;
+            for i in k + 1..n {
+                let l = a[i * n + k] * inv;
+                a[i * n + k] = l;
+                if l != 0.0 {
+                    for j in k + 1..n {
+                        a[i * n + j] -= l * a[k * n + j];
+                    }
+                }
+            }
+        }
+        self.ok = true;
+        true
+    }
+
+    /// `b ← A⁻¹·b` in place with the factorisation.
+    fn solve(&self, n: usize, b: &mut [f64]) {
+        let b = &mut b[..n];
+        for (k, &p) in self.swaps[..n].iter().enumerate() {
+            b.swap(k, p);
+        }
+        for i in 1..n {
+            let lower = &self.a[i * n..i * n + i];
+            b[i] = lower.iter().zip(&b[..i]).fold(b[i], |v, (l, x)| v - l * x);
+        }
+        for i in (0..n).rev() {
+            let upper = &self.a[i * n + i + 1..(i + 1) * n];
+            let v = upper
+                .iter()
+                .zip(&b[i + 1..])
+                .fold(b[i], |v, (u, x)| v - u * x);
+            b[i] = v * self.inv_diag[i];
+        }
+    }
 }
 
 impl DenseLu {
     /// Storage for `n × n` systems.
     pub(crate) fn new(n: usize) -> Self {
+        let small = (n <= SMALL_MAX_STATES).then(|| SmallLu {
+            a: vec![0.0; n * n],
+            swaps: vec![0; n],
+            inv_diag: vec![0.0; n],
+            ok: false,
+        });
         Self {
             n,
             lu: None,
-            spare: Some(DMatrix::zeros(n, n)),
+            spare: small.is_none().then(|| DMatrix::zeros(n, n)),
+            small,
         }
     }
 
     /// Factorises `diag·I − J` for the row-major `n × n` matrix `jac`; `false` when singular.
     pub(crate) fn factor_shifted(&mut self, diag: f64, jac: &[f64]) -> bool {
         let n = self.n;
+        if let Some(small) = &mut self.small {
+            for (m, j) in small.a.iter_mut().zip(jac) {
+                *m = -j;
+            }
+            for i in 0..n {
+                small.a[i * n + i] += diag;
+            }
+            return small.factor(n);
+        }
         let mut m = match (self.lu.take(), self.spare.take()) {
             (Some(lu), _) => lu.l_unpack(),
             (None, Some(m)) => m,
@@ -141,8 +241,15 @@ impl DenseLu {
     /// Solves the last factorised system in place; `false` when there is no usable factorisation
     /// or the solution is not finite (a numerically singular matrix).
     pub(crate) fn solve(&self, b: &mut [f64]) -> bool {
-        let Some(lu) = &self.lu else { return false };
         let n = b.len();
+        if let Some(small) = &self.small {
+            if !small.ok {
+                return false;
+            }
+            small.solve(n, b);
+            return b.iter().all(|v| v.is_finite());
+        }
+        let Some(lu) = &self.lu else { return false };
         let solved = lu.solve_mut(&mut DVectorViewMut::from_slice(b, n));
         solved && b.iter().all(|v| v.is_finite())
     }
@@ -176,5 +283,49 @@ mod tests {
         assert!(auto_is_sparse(64, 252));
         assert!(!auto_is_sparse(256, 256 * 20));
         assert!(auto_is_sparse(257, 257 * 20));
+    }
+}
+
+#[cfg(test)]
+mod small_tests {
+    use super::*;
+
+    /// The hand-written LU against nalgebra's on seeded random shifted systems of every small
+    /// size, including ones that need pivoting.
+    #[test]
+    fn small_lu_agrees_with_nalgebra() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed % 2001) as f64 / 1000.0 - 1.0
+        };
+        for n in 1..=SMALL_MAX_STATES {
+            for _ in 0..20 {
+                let jac: Vec<f64> = (0..n * n).map(|_| 10.0 * next()).collect();
+                let b: Vec<f64> = (0..n).map(|_| next()).collect();
+                let diag = next();
+                let mut small = DenseLu::new(n);
+                let ok = small.factor_shifted(diag, &jac);
+                let mut m = DMatrix::from_fn(n, n, |i, j| -jac[i * n + j]);
+                for i in 0..n {
+                    m[(i, i)] += diag;
+                }
+                let reference = LU::new(m.clone());
+                assert_eq!(ok, reference.is_invertible());
+                let mut x = b.clone();
+                assert!(small.solve(&mut x));
+                // The residual of the solution, relative to the matrix and b.
+                let r = &m * nalgebra::DVector::from_column_slice(&x)
+                    - nalgebra::DVector::from_column_slice(&b);
+                let scale = m.norm() * x.iter().map(|v| v.abs()).fold(0.0, f64::max) + 1.0;
+                assert!(r.norm() <= 1e-12 * scale, "n = {n}: residual {}", r.norm());
+            }
+        }
+        // Singular: 1·I − diag(1, 0) has a zero pivot.
+        let mut lu = DenseLu::new(2);
+        assert!(!lu.factor_shifted(1.0, &[1.0, 0.0, 0.0, 0.0]));
+        assert!(!lu.solve(&mut [1.0, 1.0]));
     }
 }
