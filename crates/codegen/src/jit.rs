@@ -511,7 +511,10 @@ fn emit(
     Ok(())
 }
 
-/// The Dormand–Prince 5(4) tableau as `solve`'s Dopri5 uses it: per new stage its node `c`
+/// The Dormand–Prince 5(4) tableau as `solve`'s Dopri5 uses it (`crates/solve/src/dopri5.rs`:
+/// codegen does not depend on solve, so the coefficients are written in both; the end-to-end
+/// test `jit_interpreter_and_stiff_solver_agree` in `tests/simulate.rs` fails if the two ever
+/// differ, since the JIT run takes these fused stages and the interpreter run solve's): per new stage its node `c`
 /// (`None`: evaluated at `t_right`, the step's end), the earlier stages' weights as a sum
 /// `Σ a_j·k_j` multiplied by `h` (`prefix`), and the newest stage's weight, multiplied as
 /// `(h·a)·k` last. Stage 3 is written `(x + (h·a31)·k1) + (h·a32)·k2` there, hence

@@ -10,6 +10,8 @@ use crate::error::{Failure, Quantity, first_non_finite};
 use crate::rhs::Rhs;
 use crate::stepper::{Ctx, Stepper, end_stage_time};
 
+// The same tableau, in the same operation order, is compiled into the fused stages of
+// `codegen` (`jit.rs`, `DOPRI5_ROWS`); `tests/simulate.rs` checks the two agree bit for bit.
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
 const C4: f64 = 4.0 / 5.0;
