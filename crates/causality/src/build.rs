@@ -47,7 +47,12 @@ impl Scap<'_> {
         let mut rows = Vec::with_capacity(self.graph.bond_count());
         for (id, bond) in self.graph.bonds() {
             let b = index(id.index());
-            let end = self.strokes[b as usize].expect("SCAP step 5 strokes every bond");
+            // SCAP's step 5 strokes every bond; a bond without one (a bug) gets no row rather
+            // than a panic, and `CausalGraph::stroke` reports it as unknown to whoever asks.
+            let Some(end) = self.strokes[b as usize] else {
+                debug_assert!(false, "SCAP left bond {} without a causal stroke", bond.name);
+                continue;
+            };
             let [from, to] = self.topo.ends[b as usize];
             let (stroke_at, other) = match end {
                 BondEnd::From => (from, to),

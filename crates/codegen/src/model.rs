@@ -262,9 +262,14 @@ impl CompiledModel {
             .map(|entry| {
                 jacobian_pattern
                     .binary_search(entry)
-                    .expect("the total pattern contains the direct pattern")
+                    .map_err(|_| CodegenError::InvalidModel {
+                        detail: format!(
+                            "Jacobian entry {entry:?} is missing from the total pattern \
+                             (an unsorted or repeated Jacobian pattern)"
+                        ),
+                    })
             })
-            .collect();
+            .collect::<Result<_, _>>()?;
         Ok(CompiledModel {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             program,
