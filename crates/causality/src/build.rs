@@ -50,7 +50,11 @@ impl Scap<'_> {
             // SCAP's step 5 strokes every bond; a bond without one (a bug) gets no row rather
             // than a panic, and `CausalGraph::stroke` reports it as unknown to whoever asks.
             let Some(end) = self.strokes[b as usize] else {
-                debug_assert!(false, "SCAP left bond {} without a causal stroke", bond.name);
+                debug_assert!(
+                    false,
+                    "SCAP left bond {} without a causal stroke",
+                    bond.name
+                );
                 continue;
             };
             let [from, to] = self.topo.ends[b as usize];

@@ -112,11 +112,18 @@ pub(crate) const SMALL_MAX_STATES: usize = 16;
 /// An LU factorisation whose storage is reused from one factorisation to the next.
 pub(crate) struct DenseLu {
     n: usize,
-    lu: Option<LU<f64, Dyn, Dyn>>,
-    spare: Option<DMatrix<f64>>,
-    /// For `n ≤ SMALL_MAX_STATES`: `L` (unit, below the diagonal) and `U` in place, row-major,
-    /// the row permutation, and whether they hold a usable factorisation.
-    small: Option<SmallLu>,
+    method: DenseMethod,
+}
+
+/// How [`DenseLu`] factorises.
+enum DenseMethod {
+    /// Up to [`SMALL_MAX_STATES`]: the hand-written LU.
+    Small(SmallLu),
+    /// nalgebra's LU: the last factorisation, or the storage for the next one.
+    Nalgebra {
+        lu: Option<LU<f64, Dyn, Dyn>>,
+        spare: Option<DMatrix<f64>>,
+    },
 }
 
 /// Doolittle LU with partial pivoting, row-major, for a few states (no allocation per
@@ -195,62 +202,71 @@ impl SmallLu {
 impl DenseLu {
     /// Storage for `n × n` systems.
     pub(crate) fn new(n: usize) -> Self {
-        let small = (n <= SMALL_MAX_STATES).then(|| SmallLu {
-            a: vec![0.0; n * n],
-            swaps: vec![0; n],
-            inv_diag: vec![0.0; n],
-            ok: false,
-        });
-        Self {
-            n,
-            lu: None,
-            spare: small.is_none().then(|| DMatrix::zeros(n, n)),
-            small,
-        }
+        let method = if n <= SMALL_MAX_STATES {
+            DenseMethod::Small(SmallLu {
+                a: vec![0.0; n * n],
+                swaps: vec![0; n],
+                inv_diag: vec![0.0; n],
+                ok: false,
+            })
+        } else {
+            DenseMethod::Nalgebra {
+                lu: None,
+                spare: Some(DMatrix::zeros(n, n)),
+            }
+        };
+        Self { n, method }
     }
 
     /// Factorises `diag·I − J` for the row-major `n × n` matrix `jac`; `false` when singular.
     pub(crate) fn factor_shifted(&mut self, diag: f64, jac: &[f64]) -> bool {
         let n = self.n;
-        if let Some(small) = &mut self.small {
-            for (m, j) in small.a.iter_mut().zip(jac) {
-                *m = -j;
+        match &mut self.method {
+            DenseMethod::Small(small) => {
+                for (m, j) in small.a.iter_mut().zip(jac) {
+                    *m = -j;
+                }
+                for i in 0..n {
+                    small.a[i * n + i] += diag;
+                }
+                small.factor(n)
             }
-            for i in 0..n {
-                small.a[i * n + i] += diag;
+            DenseMethod::Nalgebra { lu, spare } => {
+                let mut m = match (lu.take(), spare.take()) {
+                    (Some(lu), _) => lu.l_unpack(),
+                    (None, Some(m)) => m,
+                    (None, None) => DMatrix::zeros(n, n),
+                };
+                for j in 0..n {
+                    for i in 0..n {
+                        m[(i, j)] = -jac[i * n + j];
+                    }
+                    m[(j, j)] += diag;
+                }
+                let factorised = LU::new(m);
+                let ok = factorised.is_invertible();
+                *lu = Some(factorised);
+                ok
             }
-            return small.factor(n);
         }
-        let mut m = match (self.lu.take(), self.spare.take()) {
-            (Some(lu), _) => lu.l_unpack(),
-            (None, Some(m)) => m,
-            (None, None) => DMatrix::zeros(n, n),
-        };
-        for j in 0..n {
-            for i in 0..n {
-                m[(i, j)] = -jac[i * n + j];
-            }
-            m[(j, j)] += diag;
-        }
-        let lu = LU::new(m);
-        let ok = lu.is_invertible();
-        self.lu = Some(lu);
-        ok
     }
 
     /// Solves the last factorised system in place; `false` when there is no usable factorisation
     /// or the solution is not finite (a numerically singular matrix).
     pub(crate) fn solve(&self, b: &mut [f64]) -> bool {
         let n = b.len();
-        if let Some(small) = &self.small {
-            if !small.ok {
-                return false;
+        let solved = match &self.method {
+            DenseMethod::Small(small) => {
+                if small.ok {
+                    small.solve(n, b);
+                }
+                small.ok
             }
-            small.solve(n, b);
-            return b.iter().all(|v| v.is_finite());
-        }
-        let Some(lu) = &self.lu else { return false };
-        let solved = lu.solve_mut(&mut DVectorViewMut::from_slice(b, n));
+            DenseMethod::Nalgebra { lu: Some(lu), .. } => {
+                lu.solve_mut(&mut DVectorViewMut::from_slice(b, n))
+            }
+            DenseMethod::Nalgebra { lu: None, .. } => false,
+        };
         solved && b.iter().all(|v| v.is_finite())
     }
 }

@@ -265,30 +265,32 @@ impl Rodas4 {
         } else {
             self.dense_analytic_jacobian(ctx)
         };
-        match given {
+        let analytic = match given {
             Some(Err(e)) => {
                 return Err(Failure::Rhs {
                     t,
                     message: format!("Jacobian: {}", e.message()),
                 });
             }
-            Some(Ok(())) => {
-                if let Some((_, value)) = first_non_finite(&self.jac) {
-                    // An infinite slope at this very point (the strict orifice law at ΔP = 0,
-                    // typically at rest at t = 0): the differences across it are finite, and the
-                    // step-size control judges the result. Not for NaN (0/0 is a modelling
-                    // error to report).
-                    if value.is_nan() || self.jac.iter().any(|v| v.is_nan()) {
-                        return Err(self.non_finite_jacobian(t));
-                    }
-                    ctx.stats.difference_fallbacks += 1;
-                    self.difference_jacobian(ctx)?;
-                }
+            Some(Ok(())) => true,
+            None => {
+                self.difference_jacobian(ctx)?;
+                false
             }
-            None => self.difference_jacobian(ctx)?,
-        }
+        };
         if first_non_finite(&self.jac).is_some() {
-            return Err(self.non_finite_jacobian(t));
+            // An infinite analytic slope at this very point (the strict orifice law at ΔP = 0,
+            // typically at rest at t = 0): the differences across it are finite, and the
+            // step-size control judges the result. Not for NaN (0/0 is a modelling error to
+            // report), nor when the differences themselves are not finite.
+            if !analytic || self.jac.iter().any(|v| v.is_nan()) {
+                return Err(self.non_finite_jacobian(t));
+            }
+            ctx.stats.difference_fallbacks += 1;
+            self.difference_jacobian(ctx)?;
+            if first_non_finite(&self.jac).is_some() {
+                return Err(self.non_finite_jacobian(t));
+            }
         }
         if !ctx.rhs.is_autonomous() {
             let delta = (f64::EPSILON * t.abs().max(1e-5)).sqrt();
