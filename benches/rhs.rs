@@ -201,12 +201,12 @@ impl solve::Rhs for JitRhs<'_> {
         }
     }
 
-    fn stop_times(&self) -> Vec<f64> {
+    fn stop_times(&self) -> Result<Vec<f64>, solve::RhsError> {
         let mut times = vec![0.0; self.model.n_stop_times()];
         self.model
             .stop_times(self.p, &mut times, &mut self.ws.borrow_mut())
-            .expect("lengths match");
-        times
+            .map_err(|e| solve::RhsError::new(e.to_string()))?;
+        Ok(times)
     }
 
     fn state_names(&self) -> Vec<String> {

@@ -213,15 +213,13 @@ impl Rhs for ModelRhs<'_> {
         }
     }
 
-    fn stop_times(&self) -> Vec<f64> {
+    fn stop_times(&self) -> Result<Vec<f64>, RhsError> {
         let mut times = vec![0.0; self.model.n_stop_times()];
         let mut ws = self.workspace.borrow_mut();
-        // The lengths are the model's own, so this cannot fail; without stop times the solver
-        // would still be correct, only slower and less accurate at input corners.
-        match self.model.stop_times(&self.parameters, &mut times, &mut ws) {
-            Ok(()) => times,
-            Err(_) => Vec::new(),
-        }
+        self.model
+            .stop_times(&self.parameters, &mut times, &mut ws)
+            .map_err(rhs_error)?;
+        Ok(times)
     }
 
     fn state_names(&self) -> Vec<String> {

@@ -263,8 +263,8 @@ impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
         Some(Ok(()))
     }
 
-    fn stop_times(&self) -> Vec<f64> {
-        self.stops.to_vec()
+    fn stop_times(&self) -> Result<Vec<f64>, solve::RhsError> {
+        Ok(self.stops.to_vec())
     }
 
     fn dopri5_stages(

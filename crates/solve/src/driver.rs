@@ -139,7 +139,14 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
         .start(&mut ctx, grid[0], x0)
         .and_then(|()| events.reset(&mut ctx, grid[0], x0));
     started.map_err(|f| fail(f, &stepper))?;
-    let mut stop_times = StopTimes::new(rhs.stop_times(), grid[0], t_end);
+    let times = rhs.stop_times().map_err(|e| {
+        let failure = Failure::Rhs {
+            t: grid[0],
+            message: format!("stop times: {}", e.message()),
+        };
+        fail(failure, &stepper)
+    })?;
+    let mut stop_times = StopTimes::new(times, grid[0], t_end);
     let (mut limit, mut refinements) = (stop_times.next(), 0);
     let mut stop = StopReason::ReachedEnd;
     while stepper.t() < t_end {
@@ -331,13 +338,13 @@ mod tests {
             dxdt[0] = if t < 0.3 { 1.0 } else { -2.0 };
             Ok(())
         }
-        fn stop_times(&self) -> Vec<f64> {
-            if self.declare {
+        fn stop_times(&self) -> Result<Vec<f64>, crate::RhsError> {
+            Ok(if self.declare {
                 // Out of the span, repeated and unsorted: all tolerated.
                 vec![2.5, 0.3, -1.0, 0.3]
             } else {
                 Vec::new()
-            }
+            })
         }
     }
 

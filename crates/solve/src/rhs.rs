@@ -149,9 +149,9 @@ pub trait Rhs {
     /// Jacobian), keeping its step size. A step across such a corner costs accuracy that no
     /// step-size control recovers cheaply (the error test sees the corner as a large local
     /// error and rejects steps around it); landing on it costs at most one evaluation.
-    /// Called once per solve.
-    fn stop_times(&self) -> Vec<f64> {
-        Vec::new()
+    /// Called once per solve; an error stops the solve before its first step.
+    fn stop_times(&self) -> Result<Vec<f64>, RhsError> {
+        Ok(Vec::new())
     }
 
     /// The names of the states, used in error messages and carried into the
@@ -194,7 +194,7 @@ impl<R: Rhs + ?Sized> Rhs for &R {
     fn events(&self, t: f64, x: &[f64], g: &mut [f64]) -> Result<(), RhsError> {
         (**self).events(t, x, g)
     }
-    fn stop_times(&self) -> Vec<f64> {
+    fn stop_times(&self) -> Result<Vec<f64>, RhsError> {
         (**self).stop_times()
     }
     fn dopri5_stages(
