@@ -196,18 +196,20 @@ impl Rhs for ModelRhs<'_> {
         tolerances: (&[f64], &[f64]),
         out: &mut [f64],
     ) -> Option<Result<(), RhsError>> {
-        let due = self
+        if !self
             .fuse_after
-            .is_some_and(|after| self.calls.get() >= after);
-        if !due || !self.model.has_dopri5_stages() {
+            .is_some_and(|after| self.calls.get() >= after)
+        {
             return None;
         }
-        self.calls.set(self.calls.get() + 6);
         match self
             .model
             .dopri5_stages(times, x, k1, &self.parameters, tolerances, out)
         {
-            Ok(true) => Some(Ok(())),
+            Ok(true) => {
+                self.calls.set(self.calls.get() + 6);
+                Some(Ok(()))
+            }
             Ok(false) => None,
             Err(e) => Some(Err(rhs_error(e))),
         }
