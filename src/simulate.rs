@@ -196,10 +196,8 @@ impl Rhs for ModelRhs<'_> {
         tolerances: (&[f64], &[f64]),
         out: &mut [f64],
     ) -> Option<Result<(), RhsError>> {
-        if !self
-            .fuse_after
-            .is_some_and(|after| self.calls.get() >= after)
-        {
+        // Not yet (or never): the fused code's compile would not pay for itself.
+        if self.fuse_after.is_none_or(|after| self.calls.get() < after) {
             return None;
         }
         match self
