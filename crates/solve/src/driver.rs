@@ -142,7 +142,7 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
     let times = rhs.stop_times().map_err(|e| {
         let failure = Failure::Rhs {
             t: grid[0],
-            message: format!("stop times: {}", e.message()),
+            error: e.in_call(crate::rhs::RhsCall::StopTimes),
         };
         fail(failure, &stepper)
     })?;

@@ -34,12 +34,14 @@ pub enum SolveError {
     #[error("invalid solver input: {0}")]
     InvalidInput(String),
     /// The right-hand side returned an error (for example a Newton failure inside it).
-    #[error("the right-hand side failed at t = {t:e} s: {message}; {last}")]
+    #[error("the right-hand side failed at t = {t:e} s: {source}; {last}")]
     Rhs {
         /// Time of the failing evaluation.
         t: f64,
-        /// The right-hand side's own message (it names the equation).
-        message: String,
+        /// The right-hand side's own error (it names the equation; its
+        /// [`downcast_ref`](crate::RhsError::downcast_ref) gives the implementation's typed
+        /// error) and which call failed.
+        source: crate::RhsError,
         /// The last accepted point.
         last: LastGood,
     },
@@ -110,7 +112,7 @@ pub(crate) enum Quantity {
 pub(crate) enum Failure {
     Rhs {
         t: f64,
-        message: String,
+        error: crate::RhsError,
     },
     NonFinite {
         t: f64,
@@ -140,7 +142,11 @@ impl Failure {
                 .unwrap_or_else(|| format!("x[{i}]"))
         };
         match self {
-            Self::Rhs { t, message } => SolveError::Rhs { t, message, last },
+            Self::Rhs { t, error } => SolveError::Rhs {
+                t,
+                source: error,
+                last,
+            },
             Self::NonFinite { t, quantity, value } => {
                 let quantity = match quantity {
                     Quantity::Derivative(i) => format!("d{}/dt", name(i)),

@@ -143,7 +143,7 @@ impl EventTracker {
         if let Err(e) = ctx.rhs.events(t, x, out) {
             return Err(Failure::Rhs {
                 t,
-                message: format!("event functions: {}", e.message()),
+                error: e.in_call(crate::rhs::RhsCall::Events),
             });
         }
         match first_non_finite(out) {

@@ -88,11 +88,13 @@ mod rosenbrock;
 mod sparse;
 mod stats;
 mod stepper;
+mod tableau;
 
 pub use config::{Config, LinearSolver, Solver, Tolerance};
 pub use driver::{solve, uniform_grid};
 pub use error::{LastGood, SolveError};
 pub use events::{Direction, EventAction, EventRecord, EventSpec};
 pub use output::{StopReason, Trajectory};
-pub use rhs::{FnRhs, Rhs, RhsError};
+pub use rhs::{FnRhs, Rhs, RhsCall, RhsError};
 pub use stats::Stats;
+pub use tableau::{DOPRI5_TABLEAU, Dopri5Tableau, StageRow};

@@ -1,40 +1,128 @@
 //! The one interface the integrators see: [`Rhs`], the right-hand side `dx/dt = f(t, x)`.
 
 use std::fmt;
+use std::sync::Arc;
 
 use crate::events::EventSpec;
+
+/// Which call of a right-hand side failed: the integrators call several, and the message says
+/// which (the derivatives at a stage, the Jacobian, the event functions, the stop times).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RhsCall {
+    /// [`Rhs::eval`] or a fused attempt ([`Rhs::dopri5_stages`]): the derivatives.
+    Derivatives,
+    /// [`Rhs::jacobian`] or [`Rhs::jacobian_values`].
+    Jacobian,
+    /// [`Rhs::events`].
+    Events,
+    /// [`Rhs::stop_times`].
+    StopTimes,
+}
+
+impl fmt::Display for RhsCall {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Self::Derivatives => "derivatives",
+            Self::Jacobian => "Jacobian",
+            Self::Events => "event functions",
+            Self::StopTimes => "stop times",
+        })
+    }
+}
 
 /// An error raised by a right-hand side while evaluating (for example a Newton iteration inside a
 /// compiled RHS that did not converge).
 ///
-/// The message should name the equation or element that failed; the solver adds the time and the
-/// last good state when it turns this into a [`SolveError::Rhs`](crate::SolveError::Rhs).
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// It keeps the right-hand side's own error as its [`source`](std::error::Error::source), so a
+/// caller that knows the implementation gets its details back with
+/// [`downcast_ref`](Self::downcast_ref) (a compiled model's error names the implicit block,
+/// its unknowns and the residual). The solver adds the time and the last good state when it
+/// turns this into a [`SolveError::Rhs`](crate::SolveError::Rhs), and which call failed.
+///
+/// ```
+/// use solve::RhsError;
+/// #[derive(Debug, thiserror::Error)]
+/// #[error("Newton did not converge on the loop of Rv")]
+/// struct NewtonFailed;
+/// let e = RhsError::from_source(NewtonFailed);
+/// assert_eq!(e.to_string(), "Newton did not converge on the loop of Rv");
+/// assert!(e.downcast_ref::<NewtonFailed>().is_some());
+/// ```
+#[derive(Clone, Debug)]
 pub struct RhsError {
     message: String,
+    call: Option<RhsCall>,
+    source: Option<Arc<dyn std::error::Error + Send + Sync + 'static>>,
 }
 
 impl RhsError {
-    /// An error with this message (say what failed, e.g. "Newton did not converge on the loop of Rv").
+    /// An error with this message only (say what failed, e.g. "Newton did not converge on the
+    /// loop of Rv").
     pub fn new(message: impl Into<String>) -> Self {
         Self {
             message: message.into(),
+            call: None,
+            source: None,
         }
     }
 
-    /// The message given by the right-hand side.
+    /// An error that keeps `source`, the right-hand side's own typed error; its message is
+    /// `source`'s.
+    pub fn from_source(source: impl std::error::Error + Send + Sync + 'static) -> Self {
+        Self {
+            message: source.to_string(),
+            call: None,
+            source: Some(Arc::new(source)),
+        }
+    }
+
+    /// The same error, marked as raised by `call` (the solver does this).
+    #[must_use]
+    pub fn in_call(mut self, call: RhsCall) -> Self {
+        self.call = Some(call);
+        self
+    }
+
+    /// The message given by the right-hand side (without the call).
     pub fn message(&self) -> &str {
         &self.message
+    }
+
+    /// Which call failed, when the solver has said so.
+    pub fn call(&self) -> Option<RhsCall> {
+        self.call
+    }
+
+    /// The right-hand side's own error, if it gave one of type `T`.
+    pub fn downcast_ref<T: std::error::Error + 'static>(&self) -> Option<&T> {
+        self.source.as_deref()?.downcast_ref::<T>()
+    }
+}
+
+/// Two errors are equal when their message and call are; the sources are compared by message.
+impl PartialEq for RhsError {
+    fn eq(&self, other: &Self) -> bool {
+        self.message == other.message && self.call == other.call
     }
 }
 
 impl fmt::Display for RhsError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        match self.call {
+            // The derivatives are the usual case: no prefix, as before.
+            None | Some(RhsCall::Derivatives) => f.write_str(&self.message),
+            Some(call) => write!(f, "{call}: {}", self.message),
+        }
     }
 }
 
-impl std::error::Error for RhsError {}
+impl std::error::Error for RhsError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source
+            .as_deref()
+            .map(|e| e as &(dyn std::error::Error + 'static))
+    }
+}
 
 /// The right-hand side of `dx/dt = f(t, x)`: the only thing the integrators know about a model.
 ///
@@ -288,5 +376,30 @@ mod tests {
         let e = RhsError::new("Newton did not converge on the loop of Rv");
         assert_eq!(e.to_string(), "Newton did not converge on the loop of Rv");
         assert_eq!(e.message(), e.to_string());
+        assert!(std::error::Error::source(&e).is_none());
+        let e = e.in_call(RhsCall::Events);
+        assert_eq!(e.call(), Some(RhsCall::Events));
+        assert_eq!(
+            e.to_string(),
+            "event functions: Newton did not converge on the loop of Rv"
+        );
+    }
+
+    #[test]
+    fn rhs_error_keeps_its_typed_source() {
+        #[derive(Debug, PartialEq)]
+        struct Residual(f64);
+        impl fmt::Display for Residual {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, "residual {}", self.0)
+            }
+        }
+        impl std::error::Error for Residual {}
+        let e = RhsError::from_source(Residual(0.5)).in_call(RhsCall::Jacobian);
+        assert_eq!(e.downcast_ref::<Residual>(), Some(&Residual(0.5)));
+        assert!(e.downcast_ref::<std::fmt::Error>().is_none());
+        assert_eq!(e.to_string(), "Jacobian: residual 0.5");
+        let source = std::error::Error::source(&e).map(|s| s.to_string());
+        assert_eq!(source.as_deref(), Some("residual 0.5"));
     }
 }

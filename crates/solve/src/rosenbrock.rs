@@ -269,7 +269,7 @@ impl Rodas4 {
             Some(Err(e)) => {
                 return Err(Failure::Rhs {
                     t,
-                    message: format!("Jacobian: {}", e.message()),
+                    error: e.in_call(crate::rhs::RhsCall::Jacobian),
                 });
             }
             Some(Ok(())) => true,

@@ -55,7 +55,7 @@ impl<'a, R: Rhs + ?Sized> Ctx<'a, R> {
         if let Err(e) = self.rhs.eval(t, x, out) {
             return Err(Failure::Rhs {
                 t,
-                message: e.message().to_owned(),
+                error: e.in_call(crate::rhs::RhsCall::Derivatives),
             });
         }
         match first_non_finite(out) {

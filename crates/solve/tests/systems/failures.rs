@@ -130,10 +130,11 @@ fn rhs_errors_carry_their_message_time_and_last_state() {
             solver,
             &Config::default(),
         );
-        let Err(SolveError::Rhs { t, message, last }) = &err else {
+        let Err(SolveError::Rhs { t, source, last }) = &err else {
             panic!("{solver:?}: {err:?}")
         };
-        assert!(message.contains("algebraic loop of Rv"), "{message}");
+        assert!(source.message().contains("algebraic loop of Rv"), "{source}");
+        assert_eq!(source.call(), Some(solve::RhsCall::Derivatives));
         assert!(*t > 1.9 && *t < 5.0, "{t}");
         assert!(last.values[0] <= 2.0 && last.names == ["Pa"]);
         let msg = err
