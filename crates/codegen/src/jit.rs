@@ -7,6 +7,7 @@
 //! lookup helper with a pointer to the table, owned by the [`JitProgram`].
 
 use crate::error::CodegenError;
+use crate::fused::{FusedStage, FusedTableau};
 use crate::lower::{Op, Reg, Tape};
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::immediates::Ieee64;
@@ -50,15 +51,15 @@ pub(crate) enum Body<'t> {
     /// inlined six times, the states kept in registers between stages (no call, no memory
     /// round trip on the chain from one stage to the next), with the [`StepFn`] signature. It
     /// writes `k2 … k7` (`6n`), the 5th-order solution `y1` (`n`) and the sum of squares of
-    /// the scaled error (1) to `out`, in exactly the operation order of `solve`'s Dopri5, so
-    /// the two agree bit for bit.
-    Dopri5(&'t Tape),
+    /// the scaled error (1) to `out`, in exactly the operation order the [`FusedTableau`]
+    /// states (the integrator's own), so the two agree bit for bit.
+    Dopri5(&'t Tape, &'t FusedTableau),
 }
 
 impl<'t> Body<'t> {
     fn tape(self) -> &'t Tape {
         match self {
-            Body::Tape(t) | Body::Dopri5(t) => t,
+            Body::Tape(t) | Body::Dopri5(t, _) => t,
         }
     }
 }
@@ -126,6 +127,24 @@ impl Drop for OwnedModule {
     }
 }
 
+static COMPILATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// Counts one program build (JIT or interpreter tapes) or one fused-stage compile.
+pub(crate) fn count_compilation() {
+    COMPILATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// How many programs this process has compiled so far: every [`ProgramBuilder::build`]
+/// (each [`CompiledModel::new`] is one) and every first-use compile of a model's fused
+/// Dormand–Prince stages. For tests and diagnostics of compile-once code paths (a sweep must
+/// show one compile, however many runs).
+///
+/// [`ProgramBuilder::build`]: crate::ProgramBuilder::build
+/// [`CompiledModel::new`]: crate::CompiledModel::new
+pub fn compilations() -> u64 {
+    COMPILATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Compile `bodies` into one module.
 pub(crate) fn compile(
     bodies: &[Body<'_>],
@@ -168,7 +187,7 @@ pub(crate) fn compile(
         };
         let signature = match body {
             Body::Tape(_) => &signature,
-            Body::Dopri5(_) => &step_signature,
+            Body::Dopri5(..) => &step_signature,
         };
         let id = module
             .declare_function(&format!("hydrobond_fn{index}"), Linkage::Local, signature)
@@ -190,10 +209,11 @@ pub(crate) fn compile(
                 &table_addresses,
                 target,
             )?,
-            Body::Dopri5(_) => emit_dopri5(
+            Body::Dopri5(_, tableau) => emit_dopri5(
                 &mut ctx.func,
                 &mut builder_context,
                 tape,
+                tableau,
                 &mut refs,
                 &table_addresses,
                 target,
@@ -222,7 +242,7 @@ pub(crate) fn compile(
             Body::Tape(_) => {
                 code(id).map(|c| unsafe { std::mem::transmute::<*const u8, RawFn>(c) })
             }
-            Body::Dopri5(_) => None,
+            Body::Dopri5(..) => None,
         })
         .collect();
     let steps = ids
@@ -232,7 +252,7 @@ pub(crate) fn compile(
             Body::Tape(_) => None,
             // SAFETY: `code` is the finalised entry of a function defined with
             // `step_signature`, the C ABI of `StepFn` on this host.
-            Body::Dopri5(_) => {
+            Body::Dopri5(..) => {
                 code(id).map(|c| unsafe { std::mem::transmute::<*const u8, StepFn>(c) })
             }
         })
@@ -511,86 +531,6 @@ fn emit(
     Ok(())
 }
 
-/// The Dormand–Prince 5(4) tableau as `solve`'s Dopri5 uses it (`crates/solve/src/dopri5.rs`:
-/// codegen does not depend on solve, so the coefficients are written in both; the end-to-end
-/// test `jit_interpreter_and_stiff_solver_agree` in `tests/simulate.rs` fails if the two ever
-/// differ, since the JIT run takes these fused stages and the interpreter run solve's): per new stage its node `c`
-/// (`None`: evaluated at `t_right`, the step's end), the earlier stages' weights as a sum
-/// `Σ a_j·k_j` multiplied by `h` (`prefix`), and the newest stage's weight, multiplied as
-/// `(h·a)·k` last. Stage 3 is written `(x + (h·a31)·k1) + (h·a32)·k2` there, hence
-/// `split_first`.
-struct StageRow {
-    c: Option<f64>,
-    prefix: &'static [(usize, f64)],
-    split_first: bool,
-    last: (usize, f64),
-}
-
-const DOPRI5_ROWS: [StageRow; 6] = [
-    StageRow {
-        c: Some(1.0 / 5.0),
-        prefix: &[],
-        split_first: false,
-        last: (0, 1.0 / 5.0),
-    },
-    StageRow {
-        c: Some(3.0 / 10.0),
-        prefix: &[(0, 3.0 / 40.0)],
-        split_first: true,
-        last: (1, 9.0 / 40.0),
-    },
-    StageRow {
-        c: Some(4.0 / 5.0),
-        prefix: &[(0, 44.0 / 45.0), (1, -56.0 / 15.0)],
-        split_first: false,
-        last: (2, 32.0 / 9.0),
-    },
-    StageRow {
-        c: Some(8.0 / 9.0),
-        prefix: &[
-            (0, 19372.0 / 6561.0),
-            (1, -25360.0 / 2187.0),
-            (2, 64448.0 / 6561.0),
-        ],
-        split_first: false,
-        last: (3, -212.0 / 729.0),
-    },
-    StageRow {
-        c: None,
-        prefix: &[
-            (0, 9017.0 / 3168.0),
-            (1, -355.0 / 33.0),
-            (2, 46732.0 / 5247.0),
-            (3, 49.0 / 176.0),
-        ],
-        split_first: false,
-        last: (4, -5103.0 / 18656.0),
-    },
-    StageRow {
-        c: None,
-        prefix: &[
-            (0, 35.0 / 384.0),
-            (2, 500.0 / 1113.0),
-            (3, 125.0 / 192.0),
-            (4, -2187.0 / 6784.0),
-        ],
-        split_first: false,
-        last: (5, 11.0 / 84.0),
-    },
-];
-
-/// The embedded error weights `E1, E3 … E6` (times `h`, summed) and `E7` (as `(h·E7)·k7`).
-const DOPRI5_ERROR: ([(usize, f64); 5], (usize, f64)) = (
-    [
-        (0, 71.0 / 57600.0),
-        (2, -71.0 / 16695.0),
-        (3, 71.0 / 1920.0),
-        (4, -17253.0 / 339200.0),
-        (5, 22.0 / 525.0),
-    ],
-    (6, -1.0 / 40.0),
-);
-
 impl Emitter<'_, '_, '_> {
     /// `h·Σ a_j·k_j[i]` summed left to right, or `(h·a)·k[i]` for a single term.
     fn weighted(&mut self, h: Value, terms: &[(usize, f64)], k: &[Vec<Value>], i: usize) -> Value {
@@ -617,13 +557,13 @@ impl Emitter<'_, '_, '_> {
     /// The stage point of `row` for state `i`, in `solve`'s operation order.
     fn stage_point(
         &mut self,
-        row: &StageRow,
+        row: &FusedStage,
         x: Value,
         h: Value,
         k: &[Vec<Value>],
         i: usize,
     ) -> Value {
-        let base = match row.prefix {
+        let base = match &row.prefix[..] {
             [] => x,
             [first] if row.split_first => {
                 let t = self.scaled(h, *first, k, i);
@@ -644,10 +584,12 @@ fn emit_dopri5(
     func: &mut Function,
     builder_context: &mut FunctionBuilderContext,
     tape: &Tape,
+    tableau: &FusedTableau,
     imports: &mut ImportRefs<'_>,
     table_addresses: &[i64],
     target: TargetFrontendConfig,
 ) -> Result<(), CodegenError> {
+    tableau.validate()?;
     let n = tape.n_states;
     let mut b = FunctionBuilder::new(func, builder_context);
     let block = b.create_block();
@@ -686,11 +628,11 @@ fn emit_dopri5(
     }
     let mut k: Vec<Vec<Value>> = vec![first];
     let mut y1 = Vec::new();
-    for (s, row) in DOPRI5_ROWS.iter().enumerate() {
+    for (s, row) in tableau.stages.iter().enumerate() {
         let point: Vec<Value> = (0..n)
             .map(|i| e.stage_point(row, xs[i], h, &k, i))
             .collect();
-        let time = match row.c {
+        let time = match row.node {
             Some(c) => {
                 let c = e.constant(c);
                 let ch = e.b.ins().fmul(c, h);
@@ -698,7 +640,7 @@ fn emit_dopri5(
             }
             None => t_right,
         };
-        if s == DOPRI5_ROWS.len() - 1 {
+        if s == tableau.stages.len() - 1 {
             y1.clone_from(&point);
         }
         e.t = time;
@@ -720,12 +662,12 @@ fn emit_dopri5(
         k.push(stage);
     }
     // The embedded error and its weighted RMS sum, as `Ctx::error_norm` (before the root).
-    let (terms, last) = DOPRI5_ERROR;
+    let (terms, last) = (&tableau.error_prefix[..], tableau.error_last);
     let mut sum = e.constant(0.0);
     for i in 0..n {
         let offset = byte_offset(index(6 * n + i), &tape.name)?;
         e.b.ins().store(MemFlagsData::trusted(), y1[i], out, offset);
-        let weighted = e.weighted(h, &terms, &k, i);
+        let weighted = e.weighted(h, terms, &k, i);
         let newest = e.scaled(h, last, &k, i);
         let err = e.b.ins().fadd(weighted, newest);
         let (a, r) = (e.load(atol, index(i))?, e.load(rtol, index(i))?);

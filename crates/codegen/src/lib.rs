@@ -90,6 +90,7 @@
 mod error;
 #[cfg(test)]
 mod fixtures;
+mod fused;
 mod hoist;
 mod interp;
 mod jit;
@@ -100,7 +101,8 @@ mod newton;
 mod program;
 
 pub use error::CodegenError;
-pub use jit::OptLevel;
+pub use fused::{FusedStage, FusedTableau};
+pub use jit::{OptLevel, compilations};
 pub use layout::{Layout, Slot};
 pub use model::{CompiledModel, ModelConfig, Workspace};
 pub use newton::NewtonConfig;

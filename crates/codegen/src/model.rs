@@ -1,6 +1,7 @@
 //! [`CompiledModel`]: a [`StateModel`] compiled into safe, allocation-free functions.
 
 use crate::error::CodegenError;
+use crate::fused::FusedTableau;
 use crate::layout::Layout;
 use crate::newton::{self, Block, NewtonBuffers, NewtonConfig, Solve};
 use crate::program::{Args, Backend, CompileConfig, FunctionId, Program, ProgramBuilder, Scratch};
@@ -31,6 +32,12 @@ pub struct ModelConfig {
     /// model's expressions.
     #[serde(default)]
     pub keep_divisions: bool,
+    /// The integrator's Dormand–Prince tableau, to compile the fused attempt
+    /// ([`CompiledModel::dopri5_stages`]) from; `None` (the default): no fused stages. The
+    /// caller gives it (the `design` crate passes `solve`'s), so the one copy of the
+    /// coefficients and their operation order stays with the integrator.
+    #[serde(default)]
+    pub fused_stages: Option<FusedTableau>,
 }
 
 impl ModelConfig {
@@ -130,6 +137,7 @@ pub struct CompiledModel {
 #[derive(Debug)]
 struct Fused {
     config: CompileConfig,
+    tableau: FusedTableau,
     code: std::sync::OnceLock<Result<Box<crate::jit::JitProgram>, CodegenError>>,
 }
 
@@ -250,10 +258,17 @@ impl CompiledModel {
         let eligible = config.compile.backend == Backend::Jit
             && model.implicit.is_empty()
             && model.states.len() <= FUSED_MAX_STATES;
-        let fused = eligible.then(|| Fused {
-            config: config.compile,
-            code: std::sync::OnceLock::new(),
-        });
+        let fused = match &config.fused_stages {
+            Some(tableau) if eligible => {
+                tableau.validate()?;
+                Some(Fused {
+                    config: config.compile,
+                    tableau: tableau.clone(),
+                    code: std::sync::OnceLock::new(),
+                })
+            }
+            _ => None,
+        };
         let jacobian_pattern = total_pattern(&model.jacobian.pattern, sensitivity.as_ref());
         let direct_in_total = model
             .jacobian
@@ -483,8 +498,9 @@ impl CompiledModel {
         self.program.eval(function, args, out, &mut ws.scratch)
     }
 
-    /// Whether [`dopri5_stages`](Self::dopri5_stages) is available: the JIT back end, no
-    /// implicit blocks, at most 32 states. (It is compiled on its first call.)
+    /// Whether [`dopri5_stages`](Self::dopri5_stages) is available: a tableau given in
+    /// [`ModelConfig::fused_stages`], the JIT back end, no implicit blocks, at most 32 states.
+    /// (It is compiled on its first call.)
     pub fn has_dopri5_stages(&self) -> bool {
         self.fused.is_some()
     }
@@ -494,8 +510,8 @@ impl CompiledModel {
     /// of the RHS): `k1 = f(t, x)` is given, the stages at the step's end are evaluated at
     /// `t_right`. Writes `k2 … k7` (`6n` values, stage after stage), the 5th-order solution
     /// `y1` (`n`) and `Σ ((err_i)/(atol_i + rtol_i·max(|x_i|, |y1_i|)))²` (1) to `out`
-    /// (length `7n + 1`), in the operation order of `solve`'s Dopri5, so the results are bit
-    /// for bit those of six [`rhs`](Self::rhs) calls and that method's stage sums.
+    /// (length `7n + 1`), in the operation order of the [`FusedTableau`] given, so the results
+    /// are bit for bit those of six [`rhs`](Self::rhs) calls and that tableau's stage sums.
     ///
     /// Returns `Ok(false)` (and writes nothing) when the model has no fused step (see
     /// [`has_dopri5_stages`](Self::has_dopri5_stages)). The first call compiles the fused code
@@ -516,7 +532,8 @@ impl CompiledModel {
         };
         let code = fused.code.get_or_init(|| {
             let tape = self.program.tape(self.rhs)?;
-            let body = [crate::jit::Body::Dopri5(tape)];
+            crate::jit::count_compilation();
+            let body = [crate::jit::Body::Dopri5(tape, &fused.tableau)];
             let config = &fused.config;
             crate::jit::compile(&body, config.opt_level, config.verify).map(Box::new)
         });

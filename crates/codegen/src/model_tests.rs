@@ -570,9 +570,34 @@ fn reciprocals_of_parameters_are_hoisted() {
     }
 }
 
-/// `solve`'s Dopri5 stage sums, written out: the fused step must match them bit for bit.
+/// A tableau of the Dormand–Prince shape with made-up coefficients (the real one belongs to
+/// `solve`; the `design` crate tests it): what this test checks is that the fused code computes
+/// exactly what the data says, in the order it says.
+fn test_tableau() -> crate::FusedTableau {
+    let stage = |node, prefix: &[(usize, f64)], split_first, last| crate::FusedStage {
+        node,
+        prefix: prefix.to_vec(),
+        split_first,
+        last,
+    };
+    crate::FusedTableau {
+        stages: vec![
+            stage(Some(0.3), &[], false, (0, 0.3)),
+            stage(Some(0.4), &[(0, 0.1)], true, (1, 0.3)),
+            stage(Some(0.7), &[(0, 0.2), (1, -0.6)], false, (2, 1.1)),
+            stage(Some(0.9), &[(0, 1.5), (1, -2.25), (2, 1.75)], false, (3, -0.1)),
+            stage(None, &[(0, 0.5), (1, -1.0), (2, 0.75), (3, 0.5)], false, (4, 0.25)),
+            stage(None, &[(0, 0.125), (2, 0.375), (3, 0.25), (4, 0.125)], false, (5, 0.125)),
+        ],
+        error_prefix: vec![(0, 1e-3), (2, -2e-3), (3, 3e-3), (4, -1e-3), (5, 5e-4)],
+        error_last: (6, -5e-4),
+    }
+}
+
+/// The stage sums the tableau data states, evaluated with six `rhs` calls.
 fn dopri5_by_calls(
     m: &CompiledModel,
+    tableau: &crate::FusedTableau,
     (t, h, t_right): (f64, f64, f64),
     x: &[f64],
     p: &[f64],
@@ -580,70 +605,45 @@ fn dopri5_by_calls(
     ws: &mut Workspace,
 ) -> Vec<f64> {
     let n = x.len();
-    let f = |t: f64, y: &[f64], ws: &mut Workspace| {
-        let mut k = vec![0.0; n];
-        m.rhs(t, y, p, &mut k, ws).expect("lengths match");
-        k
+    let mut k1 = vec![0.0; n];
+    m.rhs(t, x, p, &mut k1, ws).expect("lengths match");
+    let mut k = vec![k1];
+    let weighted = |terms: &[(usize, f64)], k: &[Vec<f64>], i: usize| {
+        let sum = terms
+            .iter()
+            .map(|&(j, a)| a * k[j][i])
+            .reduce(|s, term| s + term)
+            .unwrap_or(0.0);
+        h * sum
     };
-    let k1 = f(t, x, ws);
-    let y: Vec<f64> = (0..n).map(|i| x[i] + h * (1.0 / 5.0) * k1[i]).collect();
-    let k2 = f(t + (1.0 / 5.0) * h, &y, ws);
-    let y: Vec<f64> = (0..n)
-        .map(|i| (x[i] + h * (3.0 / 40.0) * k1[i]) + h * (9.0 / 40.0) * k2[i])
-        .collect();
-    let k3 = f(t + (3.0 / 10.0) * h, &y, ws);
-    let y: Vec<f64> = (0..n)
-        .map(|i| {
-            (x[i] + h * ((44.0 / 45.0) * k1[i] + (-56.0 / 15.0) * k2[i])) + h * (32.0 / 9.0) * k3[i]
-        })
-        .collect();
-    let k4 = f(t + (4.0 / 5.0) * h, &y, ws);
-    let y: Vec<f64> = (0..n)
-        .map(|i| {
-            (x[i]
-                + h * ((19372.0 / 6561.0) * k1[i]
-                    + (-25360.0 / 2187.0) * k2[i]
-                    + (64448.0 / 6561.0) * k3[i]))
-                + h * (-212.0 / 729.0) * k4[i]
-        })
-        .collect();
-    let k5 = f(t + (8.0 / 9.0) * h, &y, ws);
-    let y: Vec<f64> = (0..n)
-        .map(|i| {
-            (x[i]
-                + h * ((9017.0 / 3168.0) * k1[i]
-                    + (-355.0 / 33.0) * k2[i]
-                    + (46732.0 / 5247.0) * k3[i]
-                    + (49.0 / 176.0) * k4[i]))
-                + h * (-5103.0 / 18656.0) * k5[i]
-        })
-        .collect();
-    let k6 = f(t_right, &y, ws);
-    let y1: Vec<f64> = (0..n)
-        .map(|i| {
-            (x[i]
-                + h * ((35.0 / 384.0) * k1[i]
-                    + (500.0 / 1113.0) * k3[i]
-                    + (125.0 / 192.0) * k4[i]
-                    + (-2187.0 / 6784.0) * k5[i]))
-                + h * (11.0 / 84.0) * k6[i]
-        })
-        .collect();
-    let k7 = f(t_right, &y1, ws);
+    let mut y1 = Vec::new();
+    for row in &tableau.stages {
+        let point: Vec<f64> = (0..n)
+            .map(|i| {
+                let base = match &row.prefix[..] {
+                    [] => x[i],
+                    [(j, a)] if row.split_first => x[i] + (h * a) * k[*j][i],
+                    terms => x[i] + weighted(terms, &k, i),
+                };
+                base + (h * row.last.1) * k[row.last.0][i]
+            })
+            .collect();
+        let time = row.node.map_or(t_right, |c| t + c * h);
+        let mut stage = vec![0.0; n];
+        m.rhs(time, &point, p, &mut stage, ws).expect("lengths match");
+        y1 = point;
+        k.push(stage);
+    }
     let mut sum = 0.0;
     for i in 0..n {
-        let err = h
-            * ((71.0 / 57600.0) * k1[i]
-                + (-71.0 / 16695.0) * k3[i]
-                + (71.0 / 1920.0) * k4[i]
-                + (-17253.0 / 339200.0) * k5[i]
-                + (22.0 / 525.0) * k6[i])
-            + h * (-1.0 / 40.0) * k7[i];
+        let (j, e) = tableau.error_last;
+        let err = weighted(&tableau.error_prefix, &k, i) + (h * e) * k[j][i];
         let sk = atol[i] + rtol[i] * x[i].abs().max(y1[i].abs());
         let r = err / sk;
         sum += r * r;
     }
-    let mut out: Vec<f64> = [k2, k3, k4, k5, k6, k7, y1].concat();
+    let mut out: Vec<f64> = k[1..].concat();
+    out.extend_from_slice(&y1);
     out.push(sum);
     out
 }
@@ -651,10 +651,16 @@ fn dopri5_by_calls(
 #[test]
 fn fused_dopri5_stages_match_six_rhs_calls_bit_for_bit() {
     let model = fixtures::valve_cylinder();
-    let jit = CompiledModel::new(&model, &ModelConfig::with_backend(Backend::Jit)).unwrap();
-    let interp =
-        CompiledModel::new(&model, &ModelConfig::with_backend(Backend::Interpreter)).unwrap();
+    let tableau = test_tableau();
+    let with_tableau = |backend| ModelConfig {
+        fused_stages: Some(tableau.clone()),
+        ..ModelConfig::with_backend(backend)
+    };
+    let jit = CompiledModel::new(&model, &with_tableau(Backend::Jit)).unwrap();
+    let interp = CompiledModel::new(&model, &with_tableau(Backend::Interpreter)).unwrap();
+    let without = CompiledModel::new(&model, &ModelConfig::with_backend(Backend::Jit)).unwrap();
     assert!(jit.has_dopri5_stages());
+    assert!(!without.has_dopri5_stages());
     assert!(!interp.has_dopri5_stages());
     let mut ws = jit.workspace();
     let p = parameters(&jit, &mut ws);
@@ -678,7 +684,15 @@ fn fused_dopri5_stages_match_six_rhs_calls_bit_for_bit() {
             jit.dopri5_stages((t, h, t_right), &x, &k1, &p, (&rtol, &atol), &mut out)
                 .unwrap()
         );
-        let expected = dopri5_by_calls(&jit, (t, h, t_right), &x, &p, (&rtol, &atol), &mut ws);
+        let expected = dopri5_by_calls(
+            &jit,
+            &tableau,
+            (t, h, t_right),
+            &x,
+            &p,
+            (&rtol, &atol),
+            &mut ws,
+        );
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&out), bits(&expected), "t = {t}");
     }
@@ -703,4 +717,27 @@ fn fused_dopri5_stages_match_six_rhs_calls_bit_for_bit() {
         &mut out,
     );
     assert_eq!(none.ok(), Some(false));
+}
+
+#[test]
+fn a_tableau_of_the_wrong_shape_is_refused() {
+    let model = fixtures::valve_cylinder();
+    let mut tableau = test_tableau();
+    tableau.stages[2].prefix.push((3, 0.5));
+    let config = ModelConfig {
+        fused_stages: Some(tableau),
+        ..ModelConfig::with_backend(Backend::Jit)
+    };
+    let err = CompiledModel::new(&model, &config).map(|_| ()).unwrap_err();
+    assert!(
+        err.to_string().contains("stage 4 reads stage 3"),
+        "{err}"
+    );
+    let mut short = test_tableau();
+    short.stages.pop();
+    let config = ModelConfig {
+        fused_stages: Some(short),
+        ..ModelConfig::with_backend(Backend::Jit)
+    };
+    assert!(CompiledModel::new(&model, &config).is_err());
 }

@@ -123,6 +123,7 @@ impl<'p> ProgramBuilder<'p> {
 
     /// Compile every function added.
     pub fn build(self, config: &CompileConfig) -> Result<Program, CodegenError> {
+        crate::jit::count_compilation();
         let jit = match config.backend {
             Backend::Jit => Some(Box::new(jit::compile(
                 &self.tapes.iter().map(jit::Body::Tape).collect::<Vec<_>>(),
