@@ -19,7 +19,6 @@
 use codegen::{Backend, CompiledModel, ModelConfig};
 use criterion::{Criterion, Throughput, criterion_group};
 use expr::func;
-use std::cell::RefCell;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -58,8 +57,14 @@ fn points() -> Vec<(f64, [f64; 2])> {
         .collect()
 }
 
+/// The model compiled as a `design::Simulator` compiles it: with `solve`'s tableau for the
+/// fused Dormand–Prince stages (compiled on their first call).
 fn compiled(model: &algebra::StateModel, backend: Backend) -> CompiledModel {
-    CompiledModel::new(model, &ModelConfig::with_backend(backend)).expect("the example compiles")
+    let config = ModelConfig {
+        fused_stages: Some(design::fused_tableau()),
+        ..ModelConfig::with_backend(backend)
+    };
+    CompiledModel::new(model, &config).expect("the example compiles")
 }
 
 fn rhs(c: &mut Criterion) {
@@ -157,63 +162,6 @@ fn compile_time(c: &mut Criterion) {
     group.finish();
 }
 
-/// The JIT-compiled model as the integrators see it: RHS and Jacobian with one workspace.
-struct JitRhs<'m> {
-    model: &'m CompiledModel,
-    p: &'m [f64],
-    ws: RefCell<codegen::Workspace>,
-}
-
-impl solve::Rhs for JitRhs<'_> {
-    fn n_states(&self) -> usize {
-        self.model.n_states()
-    }
-
-    #[inline]
-    fn eval(&self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), solve::RhsError> {
-        self.model
-            .rhs(t, x, self.p, dxdt, &mut self.ws.borrow_mut())
-            .map_err(|e| solve::RhsError::new(e.to_string()))
-    }
-
-    fn jacobian(&self, t: f64, x: &[f64], jac: &mut [f64]) -> Option<Result<(), solve::RhsError>> {
-        let result = self
-            .model
-            .jacobian(t, x, self.p, jac, &mut self.ws.borrow_mut());
-        Some(result.map_err(|e| solve::RhsError::new(e.to_string())))
-    }
-
-    fn dopri5_stages(
-        &self,
-        times: (f64, f64, f64),
-        x: &[f64],
-        k1: &[f64],
-        tolerances: (&[f64], &[f64]),
-        out: &mut [f64],
-    ) -> Option<Result<(), solve::RhsError>> {
-        let fused = self
-            .model
-            .dopri5_stages(times, x, k1, self.p, tolerances, out);
-        match fused {
-            Ok(true) => Some(Ok(())),
-            Ok(false) => None,
-            Err(e) => Some(Err(solve::RhsError::new(e.to_string()))),
-        }
-    }
-
-    fn stop_times(&self) -> Result<Vec<f64>, solve::RhsError> {
-        let mut times = vec![0.0; self.model.n_stop_times()];
-        self.model
-            .stop_times(self.p, &mut times, &mut self.ws.borrow_mut())
-            .map_err(|e| solve::RhsError::new(e.to_string()))?;
-        Ok(times)
-    }
-
-    fn state_names(&self) -> Vec<String> {
-        self.model.state_names().to_vec()
-    }
-}
-
 /// One full simulation of the model: 0–0.5 s (the spool ramps over 10–60 ms; the 1.1 kHz
 /// hydraulic mode has decayed and the velocity settled by 0.5 s), rtol 1e-6, atol 1e-9, output
 /// every millisecond, from the model's initial state; ns per simulation. Steps land on the
@@ -222,17 +170,16 @@ impl solve::Rhs for JitRhs<'_> {
 fn full_simulation(c: &mut Criterion) {
     let model = state_model(MODEL);
     let jit = compiled(&model, Backend::Jit);
+    let mut ws = jit.workspace();
     let mut p = vec![0.0; jit.parameter_names().len()];
-    jit.prelude(jit.default_parameters(), &mut p, &mut jit.workspace())
+    jit.prelude(jit.default_parameters(), &mut p, &mut ws)
         .expect("lengths match");
-    let rhs = JitRhs {
-        model: &jit,
-        p: &p,
-        ws: RefCell::new(jit.workspace()),
-    };
+    let x0 = jit.initial_state().to_vec();
+    let x0 = &x0[..];
+    // The one adapter, fused stages from the first step.
+    let rhs = design::CompiledRhs::new(&jit, &p, &mut ws).with_fused_stages_after(Some(0), 0);
     let grid = solve::uniform_grid(0.0, 0.5, 501);
     let config = solve::Config::with_tolerances(1e-6, 1e-9);
-    let x0 = jit.initial_state();
     let mut group = c.benchmark_group("full_simulation");
     group.warm_up_time(Duration::from_secs(1));
     group.measurement_time(Duration::from_secs(3));
@@ -249,6 +196,80 @@ fn full_simulation(c: &mut Criterion) {
         });
     }
     group.finish();
+}
+
+/// The per-run overhead of `design::Simulator::run` over a bare `solve::solve` on the same
+/// compiled model (the simulator's own): the same 0–0.5 s Dopri5 run with fused stages from
+/// the first step. `run` also resets the work space, evaluates the prelude and the initial
+/// values, and computes the model's 10 output variables on each of the 501 output times.
+fn simulator_overhead(c: &mut Criterion) {
+    let model = state_model(MODEL);
+    let config = design::SimulatorConfig {
+        fuse_after: Some(0),
+        ..design::SimulatorConfig::default()
+    };
+    let simulator = design::Simulator::new(&model, &config).expect("the example compiles");
+    let input = design::RunInput::new(0.5).with_points(501);
+    let input = design::RunInput {
+        solve: solve::Config::with_tolerances(1e-6, 1e-9),
+        ..input
+    };
+    let mut group = c.benchmark_group("simulator_run");
+    group.warm_up_time(Duration::from_secs(1));
+    group.measurement_time(Duration::from_secs(3));
+    group.bench_function("bare_solve", |bench| {
+        bench.iter(|| bare_solve(&simulator, black_box(&input)))
+    });
+    group.bench_function("simulator_run", |bench| {
+        bench.iter(|| {
+            simulator
+                .run(black_box(&input))
+                .expect("the simulation runs")
+        })
+    });
+    group.finish();
+}
+
+/// `solve::solve` on the simulator's compiled model with the default parameters.
+fn bare_solve(simulator: &design::Simulator, input: &design::RunInput) -> solve::Trajectory {
+    let jit = simulator.model();
+    let mut ws = jit.workspace();
+    let mut p = vec![0.0; jit.parameter_names().len()];
+    jit.prelude(jit.default_parameters(), &mut p, &mut ws)
+        .expect("lengths match");
+    let x0 = jit.initial_state().to_vec();
+    let rhs = design::CompiledRhs::new(jit, &p, &mut ws).with_fused_stages_after(Some(0), 0);
+    let grid = solve::uniform_grid(0.0, input.t_end, input.points);
+    solve::solve(&rhs, &x0, &grid, input.solver, &input.solve).expect("the simulation runs")
+}
+
+/// The same two, interleaved (bare, run, bare, …), best of many: the ratio in one run.
+fn interleaved_overhead() {
+    let model = state_model(MODEL);
+    let config = design::SimulatorConfig {
+        fuse_after: Some(0),
+        ..design::SimulatorConfig::default()
+    };
+    let simulator = design::Simulator::new(&model, &config).expect("the example compiles");
+    let input = design::RunInput {
+        solve: solve::Config::with_tolerances(1e-6, 1e-9),
+        ..design::RunInput::new(0.5).with_points(501)
+    };
+    let mut best = [f64::INFINITY; 2];
+    for _ in 0..200 {
+        let start = std::time::Instant::now();
+        black_box(bare_solve(&simulator, &input));
+        best[0] = best[0].min(start.elapsed().as_secs_f64() * 1e6);
+        let start = std::time::Instant::now();
+        black_box(simulator.run(&input).expect("the simulation runs"));
+        best[1] = best[1].min(start.elapsed().as_secs_f64() * 1e6);
+    }
+    println!(
+        "interleaved best of 200: bare solve {:.1} us, Simulator::run {:.1} us; run / bare = {:.3}",
+        best[0],
+        best[1],
+        best[1] / best[0]
+    );
 }
 
 /// Nanoseconds per evaluation of each RHS, measured interleaved (JIT, hand-written, interpreter,
@@ -299,7 +320,13 @@ fn interleaved_ratios() {
     );
 }
 
-criterion_group!(benches, rhs, compile_time, full_simulation);
+criterion_group!(
+    benches,
+    rhs,
+    compile_time,
+    full_simulation,
+    simulator_overhead
+);
 
 fn main() {
     benches();
@@ -308,5 +335,6 @@ fn main() {
     let plain = std::env::args().skip(1).all(|a| a == "--bench");
     if plain {
         interleaved_ratios();
+        interleaved_overhead();
     }
 }

@@ -24,6 +24,7 @@
 pub use algebra;
 pub use causality;
 pub use codegen;
+pub use design;
 pub use expr;
 pub use graph;
 pub use model;

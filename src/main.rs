@@ -78,6 +78,10 @@ struct SimulateArgs {
     /// Override a parameter: `name=value`, the value with a unit or in SI (`B=1035 MPa`).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+    /// Set a state's initial value: `name=value`, the value with a unit or in SI
+    /// (`Pa=7 MPa`); overrides the model's `init` for that state.
+    #[arg(long = "init", value_name = "NAME=VALUE")]
+    inits: Vec<String>,
     /// Number of output points from 0 to t_end.
     #[arg(long, default_value_t = 501)]
     points: usize,
@@ -236,29 +240,50 @@ fn seconds(option: &str, text: &str) -> Result<f64, Failure> {
     Ok(value)
 }
 
-/// `name=value` overrides, checked against the parameters' dimensions.
+/// What a `NAME=VALUE` override sets.
+#[derive(Clone, Copy)]
+enum Target {
+    Parameter,
+    InitialValue,
+}
+
+/// `name=value` overrides of parameters or initial values, checked against the parameter's
+/// or the state's dimension when the value has a unit.
 fn overrides(
     derived: &hydrobond::Derived,
-    params: &[String],
+    target: Target,
+    texts: &[String],
 ) -> Result<std::collections::BTreeMap<String, f64>, Failure> {
+    let (option, example) = match target {
+        Target::Parameter => ("--param", "B=1035 MPa"),
+        Target::InitialValue => ("--init", "Pa=7 MPa"),
+    };
+    let dimensions = derived.equations.dimensions();
     let mut out = std::collections::BTreeMap::new();
-    for text in params {
-        let usage = |why: String| Failure::Io(format!("--param {text}: {why}"));
+    for text in texts {
+        let usage = |why: String| Failure::Io(format!("{option} {text}: {why}"));
         let (name, value) = text
             .split_once('=')
-            .ok_or_else(|| usage("write NAME=VALUE, e.g. B=1035 MPa".into()))?;
+            .ok_or_else(|| usage(format!("write NAME=VALUE, e.g. {example}")))?;
         let name = name.trim();
         let q = hydrobond::expr::units::parse_quantity(value.trim())
             .map_err(|e| usage(e.to_string()))?;
         let (si, dim) = q.si();
-        let parameter = derived.equations.parameters.iter().find(|p| p.name == name);
-        if let Some(p) = parameter
+        let expected = match target {
+            Target::Parameter => derived
+                .equations
+                .parameters
+                .iter()
+                .find(|p| p.name == name)
+                .map(|p| p.dimension),
+            Target::InitialValue => dimensions.get(name).copied(),
+        };
+        if let Some(expected) = expected
             && !q.unit_span.is_empty()
-            && dim != p.dimension
+            && dim != expected
         {
             return Err(usage(format!(
-                "`{name}` is {}, but the value is {dim}",
-                p.dimension
+                "`{name}` is {expected}, but the value is {dim}"
             )));
         }
         out.insert(name.to_string(), si);
@@ -288,7 +313,8 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
             atol: solve::Tolerance::Scalar(args.atol),
             ..solve::Config::default()
         },
-        parameters: overrides(&derived, &args.params)?,
+        parameters: overrides(&derived, Target::Parameter, &args.params)?,
+        initial: overrides(&derived, Target::InitialValue, &args.inits)?,
         backend: if args.interpreter {
             hydrobond::codegen::Backend::Interpreter
         } else {
@@ -297,9 +323,10 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         ..hydrobond::SimulationConfig::default()
     };
     let sim = hydrobond::simulate(&derived, &config).map_err(|e| match e {
-        hydrobond::SimulateError::UnknownParameter { .. } | hydrobond::SimulateError::Config(_) => {
-            Failure::Io(e.to_string())
-        }
+        hydrobond::SimulateError::UnknownParameter { .. }
+        | hydrobond::SimulateError::NotAState { .. }
+        | hydrobond::SimulateError::NotFinite { .. }
+        | hydrobond::SimulateError::Config(_) => Failure::Io(e.to_string()),
         _ => Failure::Model(format!("{}: {e}", args.model.display())),
     })?;
     let csv = sim.to_csv();

@@ -51,14 +51,23 @@ impl FusedTableau {
             if let Some(&(j, _)) = reads.clone().find(|&&(j, _)| j > s) {
                 return invalid(format!("stage {} reads stage {j}, not yet computed", s + 2));
             }
-            if reads.clone().any(|&(_, a)| !a.is_finite()) || stage.node.is_some_and(|c| !c.is_finite()) {
+            if reads.clone().any(|&(_, a)| !a.is_finite())
+                || stage.node.is_some_and(|c| !c.is_finite())
+            {
                 return invalid(format!("stage {} has a non-finite coefficient", s + 2));
             }
             if stage.split_first && stage.prefix.len() != 1 {
-                return invalid(format!("stage {} splits a prefix of {} terms", s + 2, stage.prefix.len()));
+                return invalid(format!(
+                    "stage {} splits a prefix of {} terms",
+                    s + 2,
+                    stage.prefix.len()
+                ));
             }
         }
-        let error = self.error_prefix.iter().chain(std::iter::once(&self.error_last));
+        let error = self
+            .error_prefix
+            .iter()
+            .chain(std::iter::once(&self.error_last));
         if error.clone().any(|&(j, e)| j > 6 || !e.is_finite()) {
             return invalid("the error estimate reads beyond k7 or has a non-finite weight".into());
         }

@@ -131,6 +131,8 @@ pub struct CompiledModel {
     /// Cranelift time than everything else of the model (1.0–1.2 ms against 0.4 ms for the
     /// valve–cylinder model), which only a Dormand–Prince solve earns back.
     fused: Option<Fused>,
+    /// The right-hand side reads neither `t` nor an input.
+    autonomous: bool,
 }
 
 /// A fused Dormand–Prince attempt, compiled on first use.
@@ -285,7 +287,9 @@ impl CompiledModel {
                     })
             })
             .collect::<Result<_, _>>()?;
+        let autonomous = is_autonomous(model);
         Ok(CompiledModel {
+            autonomous,
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             program,
             state_names: model.states.iter().map(|s| s.name.clone()).collect(),
@@ -338,6 +342,26 @@ impl CompiledModel {
             values: vec![0.0; self.direct_pattern.len()],
             sensitivity,
         }
+    }
+
+    /// Returns `ws` to the state [`workspace`](Self::workspace) gives: the implicit unknowns
+    /// at the blocks' initial guesses (so the next Newton solve does not warm-start from an
+    /// earlier run) and the iteration count at 0. No allocation: a run that reuses a workspace
+    /// after this gives bit for bit the results of a fresh one.
+    pub fn reset(&self, ws: &mut Workspace) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        let guesses = self.blocks.iter().flat_map(|b| b.initial_guess.iter());
+        for (z, &guess) in ws.z.iter_mut().zip(guesses) {
+            *z = guess;
+        }
+        ws.newton.iterations = 0;
+        Ok(())
+    }
+
+    /// `true` when the right-hand side reads neither `t` nor an input (an integrator may then
+    /// skip `∂f/∂t`).
+    pub fn is_autonomous(&self) -> bool {
+        self.autonomous
     }
 
     /// The back end running the functions.
@@ -1029,6 +1053,20 @@ type SensitivityRoots = (Vec<ExprId>, [Vec<(u32, u32)>; 3]);
 /// `unknown_jacobian`); only what the model does not carry is differentiated here, in a copy
 /// of the pool: a residual reading another block's unknowns, or a model without
 /// `unknown_jacobian`.
+/// Whether the state model's right-hand side (with its implicit blocks) reads time: through
+/// `t` itself or an input.
+fn is_autonomous(model: &StateModel) -> bool {
+    let mut roots: Vec<ExprId> = model.rhs.clone();
+    roots.extend(
+        model
+            .implicit
+            .iter()
+            .flat_map(|b| b.residuals.iter().copied()),
+    );
+    let reads = model.pool.free_vars_all(&roots);
+    !reads.contains("t") && !model.inputs.iter().any(|d| reads.contains(d.name.as_str()))
+}
+
 fn sensitivity_roots(
     pool: &mut Cow<'_, ExprPool>,
     model: &StateModel,

@@ -585,9 +585,24 @@ fn test_tableau() -> crate::FusedTableau {
             stage(Some(0.3), &[], false, (0, 0.3)),
             stage(Some(0.4), &[(0, 0.1)], true, (1, 0.3)),
             stage(Some(0.7), &[(0, 0.2), (1, -0.6)], false, (2, 1.1)),
-            stage(Some(0.9), &[(0, 1.5), (1, -2.25), (2, 1.75)], false, (3, -0.1)),
-            stage(None, &[(0, 0.5), (1, -1.0), (2, 0.75), (3, 0.5)], false, (4, 0.25)),
-            stage(None, &[(0, 0.125), (2, 0.375), (3, 0.25), (4, 0.125)], false, (5, 0.125)),
+            stage(
+                Some(0.9),
+                &[(0, 1.5), (1, -2.25), (2, 1.75)],
+                false,
+                (3, -0.1),
+            ),
+            stage(
+                None,
+                &[(0, 0.5), (1, -1.0), (2, 0.75), (3, 0.5)],
+                false,
+                (4, 0.25),
+            ),
+            stage(
+                None,
+                &[(0, 0.125), (2, 0.375), (3, 0.25), (4, 0.125)],
+                false,
+                (5, 0.125),
+            ),
         ],
         error_prefix: vec![(0, 1e-3), (2, -2e-3), (3, 3e-3), (4, -1e-3), (5, 5e-4)],
         error_last: (6, -5e-4),
@@ -630,7 +645,8 @@ fn dopri5_by_calls(
             .collect();
         let time = row.node.map_or(t_right, |c| t + c * h);
         let mut stage = vec![0.0; n];
-        m.rhs(time, &point, p, &mut stage, ws).expect("lengths match");
+        m.rhs(time, &point, p, &mut stage, ws)
+            .expect("lengths match");
         y1 = point;
         k.push(stage);
     }
@@ -729,10 +745,7 @@ fn a_tableau_of_the_wrong_shape_is_refused() {
         ..ModelConfig::with_backend(Backend::Jit)
     };
     let err = CompiledModel::new(&model, &config).map(|_| ()).unwrap_err();
-    assert!(
-        err.to_string().contains("stage 4 reads stage 3"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("stage 4 reads stage 3"), "{err}");
     let mut short = test_tableau();
     short.stages.pop();
     let config = ModelConfig {

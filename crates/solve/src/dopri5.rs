@@ -13,8 +13,8 @@ use crate::stepper::{Ctx, Stepper, end_stage_time};
 // The coefficients are `tableau.rs`'s (the one copy, also given as data to codegen's fused
 // stages); the loop below must keep the operation order `DOPRI5_TABLEAU` states.
 use crate::tableau::{
-    A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65, A71, A73, A74,
-    A75, A76, C2, C3, C4, C5, E1, E3, E4, E5, E6, E7,
+    A21, A31, A32, A41, A42, A43, A51, A52, A53, A54, A61, A62, A63, A64, A65, A71, A73, A74, A75,
+    A76, C2, C3, C4, C5, E1, E3, E4, E5, E6, E7,
 };
 const D1: f64 = -12715105075.0 / 11282082432.0;
 const D3: f64 = 87487479700.0 / 32700410799.0;

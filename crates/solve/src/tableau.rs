@@ -131,7 +131,11 @@ mod tests {
             assert!(row.node.is_none_or(|n| n == c));
         }
         // The error weights are b − b̂ and sum to 0.
-        let e: f64 = DOPRI5_TABLEAU.error_prefix.iter().map(|&(_, e)| e).sum::<f64>()
+        let e: f64 = DOPRI5_TABLEAU
+            .error_prefix
+            .iter()
+            .map(|&(_, e)| e)
+            .sum::<f64>()
             + DOPRI5_TABLEAU.error_last.1;
         assert!(e.abs() < 1e-15, "{e}");
         // Σ b_j c_j = 1/2 for the 5th-order weights (the sixth stage row).

@@ -133,7 +133,10 @@ fn rhs_errors_carry_their_message_time_and_last_state() {
         let Err(SolveError::Rhs { t, source, last }) = &err else {
             panic!("{solver:?}: {err:?}")
         };
-        assert!(source.message().contains("algebraic loop of Rv"), "{source}");
+        assert!(
+            source.message().contains("algebraic loop of Rv"),
+            "{source}"
+        );
         assert_eq!(source.call(), Some(solve::RhsCall::Derivatives));
         assert!(*t > 1.9 && *t < 5.0, "{t}");
         assert!(last.values[0] <= 2.0 && last.names == ["Pa"]);

@@ -1,0 +1,49 @@
+//! The design stage of hydrobond: it takes a reduced [`StateModel`](algebra::StateModel),
+//! compiles it **once** into a [`Simulator`], and runs it any number of times, from any
+//! thread, with parameters and initial values as run-time data. It gives each run as a
+//! [`Simulation`]: plain serde data (times, columns with their SI units, rows, the solver's
+//! statistics and events).
+//!
+//! It also holds [`CompiledRhs`], the one adapter from a [`codegen::CompiledModel`] to
+//! [`solve::Rhs`] (events, stop times, the sparse Jacobian pattern, the fused Dormand–Prince
+//! stages), which the benchmarks and the peer benchmarks use too, and connects `solve`'s
+//! Dormand–Prince tableau to codegen's fused-stage compiler ([`fused_tableau`]).
+//!
+//! Sweeps, the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`].
+//!
+//! # Example
+//!
+//! ```
+//! use design::{RunInput, Simulator, SimulatorConfig};
+//! # fn state_model() -> algebra::StateModel {
+//! #     let text = "param R = 2\nparam Cv = 0.5\nSe Ps effort = 1\nR Rl Pr = R*Q\nC Cl C = Cv\n\
+//! #         bond Ps -> 1:J [b1: P / Q] -> Rl [b2: Pr / Q]\nbond J -> Cl [b3: Pc / Q]\n";
+//! #     let graph = model::build_source("lag.hbm", text).unwrap();
+//! #     let causal = causality::assign(&graph);
+//! #     algebra::reduce(&algebra::derive(&graph, &causal).unwrap()).unwrap()
+//! # }
+//! // An RC lag: dPc/dt = (1 − Pc)/(R·C), time constant R·C = 1 s.
+//! let simulator = Simulator::new(&state_model(), &SimulatorConfig::default())?;
+//! let slow = simulator.run(&RunInput::new(1.0).with_parameter("R", 4.0))?;
+//! let fast = simulator.run(&RunInput::new(1.0).with_initial("Pc", 0.5))?;
+//! let last = |sim: &design::Simulation| sim.column("Pc").and_then(|c| c.last().copied());
+//! let (slow, fast) = (last(&slow).unwrap(), last(&fast).unwrap());
+//! assert!((slow - (1.0 - (-0.5f64).exp())).abs() < 1e-6); // τ = 2 s
+//! assert!((fast - (1.0 - 0.5 * (-1.0f64).exp())).abs() < 1e-6); // from 0.5, τ = 1 s
+//! # Ok::<(), design::SimulateError>(())
+//! ```
+//!
+//! # Crate features
+//! None.
+
+#![deny(missing_docs)]
+
+mod error;
+mod rhs;
+mod simulation;
+mod simulator;
+
+pub use error::SimulateError;
+pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
+pub use simulation::{Column, Simulation};
+pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
