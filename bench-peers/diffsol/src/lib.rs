@@ -5,8 +5,10 @@
 //! Every method integrates exactly the same right-hand side: [`Jit`] wraps
 //! [`CompiledModel::rhs`](codegen::CompiledModel::rhs) and
 //! [`CompiledModel::jacobian`](codegen::CompiledModel::jacobian) with their workspace, and is
-//! handed to hydrobond through [`solve::Rhs`] and to diffsol through its closure API
-//! ([`diffsol::OdeBuilder::rhs_implicit`]). [`Hand`] is the same equations written in Rust.
+//! handed to hydrobond through `design::CompiledRhs` (the adapter every hydrobond simulation
+//! uses, with the fused Dormand–Prince stages from the first step) and to diffsol through its
+//! closure API ([`diffsol::OdeBuilder::rhs_implicit`]). [`Hand`] is the same equations written
+//! in Rust, handed to hydrobond through a plain [`solve::Rhs`] wrapper.
 //!
 //! Each simulation runs from `t = 0` to [`T_END`] with output on a uniform grid of [`POINTS`]
 //! times (dense output in both libraries), from the model's initial state (at rest).
@@ -52,8 +54,12 @@ impl Setup {
         let causal = causality::assign(&graph);
         let set = algebra::derive(&graph, &causal).expect("model derives");
         let state = algebra::reduce(&set).expect("model reduces");
-        let model = CompiledModel::new(&state, &ModelConfig::with_backend(Backend::Jit))
-            .expect("model compiles");
+        // Compiled as `design::Simulator` compiles it: with solve's tableau for the fused stages.
+        let config = ModelConfig {
+            fused_stages: Some(design::fused_tableau()),
+            ..ModelConfig::with_backend(Backend::Jit)
+        };
+        let model = CompiledModel::new(&state, &config).expect("model compiles");
         assert_eq!(model.state_names(), ["Xm_dot", "Pa"]);
         let mut ws = model.workspace();
         let mut p = vec![0.0; model.parameter_names().len()];
@@ -114,20 +120,18 @@ pub trait Equations {
     fn jacobian(&self, t: f64, x: &[f64], p: &[f64], jac: &mut [f64]);
     /// The counters this wrapper increments.
     fn counters(&self) -> &Counters;
-    /// hydrobond's fused Dormand–Prince stages (`solve::Rhs::dopri5_stages`), where the
-    /// equations have them: the JIT does, the hand-written equations do not. Counts six RHS
-    /// calls.
-    fn dopri5_stages(
+    /// One hydrobond solve through the equations' own `solve::Rhs` adapter, where they have
+    /// one: the JIT goes through `design::CompiledRhs`, as every hydrobond simulation does
+    /// (the hand-written equations return `None` and get a plain wrapper). Adds the RHS and
+    /// Jacobian evaluations to the counters.
+    fn hydrobond_solve(
         &self,
-        times: (f64, f64, f64),
-        x: &[f64],
-        k1: &[f64],
-        p: &[f64],
-        tolerances: (&[f64], &[f64]),
-        out: &mut [f64],
-    ) -> bool {
-        let _ = (times, x, k1, p, tolerances, out);
-        false
+        setup: &Setup,
+        solver: solve::Solver,
+        config: &solve::Config,
+    ) -> Option<Result<solve::Trajectory, solve::SolveError>> {
+        let _ = (setup, solver, config);
+        None
     }
 }
 
@@ -150,23 +154,22 @@ impl<'m> Jit<'m> {
 }
 
 impl Equations for Jit<'_> {
-    fn dopri5_stages(
+    fn hydrobond_solve(
         &self,
-        times: (f64, f64, f64),
-        x: &[f64],
-        k1: &[f64],
-        p: &[f64],
-        tolerances: (&[f64], &[f64]),
-        out: &mut [f64],
-    ) -> bool {
-        match self.model.dopri5_stages(times, x, k1, p, tolerances, out) {
-            Ok(true) => {
-                self.counters.rhs.set(self.counters.rhs.get() + 6);
-                true
-            }
-            Ok(false) => false,
-            Err(e) => panic!("JIT dopri5_stages: {e}"),
+        setup: &Setup,
+        solver: solve::Solver,
+        config: &solve::Config,
+    ) -> Option<Result<solve::Trajectory, solve::SolveError>> {
+        let mut ws = self.ws.borrow_mut();
+        let rhs = design::CompiledRhs::new(self.model, &setup.p, &mut ws)
+            .with_fused_stages_after(Some(0), 0);
+        let solved = solve::solve(&rhs, &setup.x0, &setup.grid, solver, config);
+        let c = &self.counters;
+        c.rhs.set(c.rhs.get() + rhs.calls());
+        if let Ok(traj) = &solved {
+            c.jac.set(c.jac.get() + traj.stats.jacobian_calls);
         }
+        Some(solved)
     }
 
     #[inline]
@@ -266,19 +269,6 @@ impl<E: Equations> solve::Rhs for AsRhs<'_, E> {
     fn stop_times(&self) -> Result<Vec<f64>, solve::RhsError> {
         Ok(self.stops.to_vec())
     }
-
-    fn dopri5_stages(
-        &self,
-        times: (f64, f64, f64),
-        x: &[f64],
-        k1: &[f64],
-        tolerances: (&[f64], &[f64]),
-        out: &mut [f64],
-    ) -> Option<Result<(), solve::RhsError>> {
-        self.eq
-            .dopri5_stages(times, x, k1, self.p, tolerances, out)
-            .then_some(Ok(()))
-    }
 }
 
 /// The integrators compared.
@@ -377,13 +367,15 @@ pub fn prepare<'a, E: Equations>(
             Prepared {
                 run: Box::new(move || {
                     eq.counters().reset();
-                    let rhs = AsRhs {
-                        eq,
-                        p: &setup.p,
-                        stops: &setup.stops,
-                    };
-                    let traj = solve::solve(&rhs, &setup.x0, &setup.grid, solver, &config)
-                        .unwrap_or_else(|e| panic!("{}: {e}", method.name()));
+                    let solved = eq.hydrobond_solve(setup, solver, &config).unwrap_or_else(|| {
+                        let rhs = AsRhs {
+                            eq,
+                            p: &setup.p,
+                            stops: &setup.stops,
+                        };
+                        solve::solve(&rhs, &setup.x0, &setup.grid, solver, &config)
+                    });
+                    let traj = solved.unwrap_or_else(|e| panic!("{}: {e}", method.name()));
                     debug_assert_eq!(traj.stats.rhs_calls, eq.counters().rhs.get());
                     Run {
                         states: traj.states,
