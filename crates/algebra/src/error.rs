@@ -1,5 +1,6 @@
 //! The one error type of the crate: everything `derive` and `reduce` can refuse, in model terms.
 
+use crate::visit::ExprRole;
 use thiserror::Error;
 
 /// Why an equation set or a state model could not be built.
@@ -172,5 +173,17 @@ pub enum AlgebraError {
         element: String,
         /// The variable to be differentiated.
         variable: String,
+    },
+    /// A state model that does not hold together (see [`crate::StateModel::check`]): sizes
+    /// that do not match, a sparse pattern out of its matrix or out of order, an expression
+    /// that is not a node of the pool, a name given twice, or a name an expression reads that
+    /// the model does not define where it is read. A model made by [`crate::reduce`] never is;
+    /// one edited or deserialised badly can be.
+    #[error("invalid state model: {detail}")]
+    InvalidStateModel {
+        /// The expression at fault, when it is one.
+        role: Option<ExprRole>,
+        /// What does not fit.
+        detail: String,
     },
 }

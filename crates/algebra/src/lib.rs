@@ -104,6 +104,7 @@
 
 #![deny(missing_docs)]
 
+mod check;
 mod derivative;
 mod derive;
 mod dimensions;
@@ -112,17 +113,21 @@ mod elements;
 mod equations;
 mod error;
 mod events;
+mod hoist;
 mod jacobian;
 mod latex;
 mod loops;
 mod print;
 mod reduce;
+mod sensitivity;
 mod sort;
 mod state_model;
 mod strokes;
 mod symbolic;
 mod variables;
+mod visit;
 
+pub use check::CheckedStateModel;
 pub use derive::{DeriveConfig, PositionRequest, derive, derive_with};
 pub use document::{
     ImplicitBlockEntry, JacobianEntry, NamedExpression, OutputEntry, ParameterEntry, StateEntry,
@@ -132,12 +137,15 @@ pub use equations::{
     CountCheck, Definition, Equation, EquationKind, EquationSet, Form, ParameterValue,
 };
 pub use error::AlgebraError;
+pub use hoist::hoist_reciprocals;
 pub use reduce::{reduce, reduce_with};
+pub use sensitivity::{ImplicitSensitivities, implicit_sensitivities};
 pub use state_model::{
     ImplicitBlock, Output, ReduceConfig, SparseMatrix, State, StateKind, StateModel,
     SwitchingFunction,
 };
 pub use variables::{Variable, VariableId, VariableKind};
+pub use visit::{ExprRole, MatrixRole};
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]

@@ -130,3 +130,18 @@ pub enum CodegenError {
         reason: String,
     },
 }
+
+/// A state model that fails [`StateModel::check`](algebra::StateModel::check) is an
+/// [`InvalidModel`](CodegenError::InvalidModel), with the check's message.
+impl From<algebra::AlgebraError> for CodegenError {
+    fn from(error: algebra::AlgebraError) -> Self {
+        match error {
+            algebra::AlgebraError::InvalidStateModel { detail, .. } => {
+                CodegenError::InvalidModel { detail }
+            }
+            other => CodegenError::InvalidModel {
+                detail: other.to_string(),
+            },
+        }
+    }
+}

@@ -5,7 +5,7 @@
 //! [`expr::func::sign`], [`expr::Table::lookup`], …), so the interpreter, the JIT and
 //! `expr::Evaluator` agree bit for bit.
 
-use crate::lower::{Op, Reg, Tape};
+use crate::tape::{Op, Reg, Tape};
 use expr::{Func, Table, func};
 
 /// `min(a, b)`: NaN if either is NaN, else `b` if `b < a`, else `a`.

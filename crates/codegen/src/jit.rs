@@ -7,7 +7,7 @@
 //! lookup helper with a pointer to the table, owned by the [`JitProgram`].
 
 use crate::error::CodegenError;
-use crate::lower::{Op, Reg, Tape};
+use crate::tape::{Op, Reg, Tape};
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::immediates::Ieee64;
 use cranelift_codegen::ir::{

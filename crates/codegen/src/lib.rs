@@ -90,7 +90,6 @@
 mod error;
 #[cfg(test)]
 mod fixtures;
-mod hoist;
 mod interp;
 mod jit;
 mod layout;
@@ -98,6 +97,7 @@ mod lower;
 mod model;
 mod newton;
 mod program;
+mod tape;
 
 pub use error::CodegenError;
 pub use jit::OptLevel;

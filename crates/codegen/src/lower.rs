@@ -9,70 +9,9 @@
 use crate::error::CodegenError;
 use crate::interp::{self, Inputs};
 use crate::layout::{Layout, Slot};
-use expr::{BinaryOp, CmpOp, ExprId, ExprPool, Func, Node, Table, TableId};
+use crate::tape::{Op, Reg, Tape};
+use expr::{ExprId, ExprPool, Func, Node, Table, TableId};
 use std::collections::{BTreeMap, HashMap, HashSet};
-
-/// A register: the index of the operation that computed it.
-pub(crate) type Reg = u32;
-
-/// One operation of a tape.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Op {
-    /// A constant.
-    Const(f64),
-    /// The time argument.
-    Time,
-    /// `x[i]`.
-    State(u32),
-    /// `p[i]`.
-    Parameter(u32),
-    /// `z[i]`.
-    Unknown(u32),
-    /// `-a`.
-    Neg(Reg),
-    /// `a op b` (`^` is `powf`).
-    Binary(BinaryOp, Reg, Reg),
-    /// `a op b`, `1.0` or `0.0`.
-    Compare(CmpOp, Reg, Reg),
-    /// `if(c, a, b)`: `a` where `c != 0` (NaN counts as true), else `b`.
-    Select(Reg, Reg, Reg),
-    /// A one-argument function: sqrt, abs, sign, ssqrt, exp, ln, sin, cos, tan, tanh.
-    Unary(Func, Reg),
-    /// A two-argument function: min, max (n-ary calls are folded left), atan2, pow.
-    Pair(Func, Reg, Reg),
-    /// `step(t, t0, from, to)`.
-    Step([Reg; 4]),
-    /// `ramp(t, t0, duration, from, to)`.
-    Ramp([Reg; 5]),
-    /// `sine(t, amplitude, frequency_hz, phase_rad, offset)`.
-    Sine([Reg; 5]),
-    /// Lookup in the tape's table `i`.
-    Table(u32, Reg),
-    /// Segment slope of the tape's table `i`.
-    Slope(u32, Reg),
-}
-
-/// A lowered function: operations, where its results go, the tables it reads and the slice
-/// lengths it needs.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Tape {
-    /// The function's name, for errors.
-    pub(crate) name: String,
-    /// The operations, in execution order.
-    pub(crate) ops: Vec<Op>,
-    /// `(register, output index)`, in the order the roots were given.
-    pub(crate) outputs: Vec<(Reg, u32)>,
-    /// Length of `out`: one more than the largest output index.
-    pub(crate) n_out: usize,
-    /// The tables the function reads, indexed by [`Op::Table`].
-    pub(crate) tables: Vec<Table>,
-    /// Length of `x`.
-    pub(crate) n_states: usize,
-    /// Length of `p`.
-    pub(crate) n_parameters: usize,
-    /// Length of `z`.
-    pub(crate) n_unknowns: usize,
-}
 
 /// The builder of one tape.
 struct Lowering<'a> {
@@ -163,18 +102,6 @@ fn to_u32(value: usize, function: &str) -> Result<u32, CodegenError> {
     })
 }
 
-/// The registers an operation reads: the first `n` of the array.
-fn operands(op: &Op) -> ([Reg; 5], usize) {
-    match *op {
-        Op::Const(_) | Op::Time | Op::State(_) | Op::Parameter(_) | Op::Unknown(_) => ([0; 5], 0),
-        Op::Neg(a) | Op::Unary(_, a) | Op::Table(_, a) | Op::Slope(_, a) => ([a, 0, 0, 0, 0], 1),
-        Op::Binary(_, a, b) | Op::Compare(_, a, b) | Op::Pair(_, a, b) => ([a, b, 0, 0, 0], 2),
-        Op::Select(c, a, b) => ([c, a, b, 0, 0], 3),
-        Op::Step([a, b, c, d]) => ([a, b, c, d, 0], 4),
-        Op::Ramp(args) | Op::Sine(args) => (args, 5),
-    }
-}
-
 /// The bindings the roots need (directly or through other bindings), in layout order.
 fn needed_bindings<'a>(
     pool: &ExprPool,
@@ -220,7 +147,7 @@ impl<'a> Lowering<'a> {
     /// operation or `f64` method the JIT would run, so it changes no result (a NaN's payload
     /// aside). A select with a constant condition becomes the chosen operand.
     fn push(&mut self, op: Op) -> Reg {
-        let (operands, n_operands) = operands(&op);
+        let (operands, n_operands) = op.operands();
         if let Op::Select(c, a, b) = op
             && self.is_constant[c as usize]
         {

@@ -4,10 +4,9 @@ use crate::error::CodegenError;
 use crate::layout::Layout;
 use crate::newton::{self, Block, NewtonBuffers, NewtonConfig, Solve};
 use crate::program::{Args, Backend, CompileConfig, FunctionId, Program, ProgramBuilder, Scratch};
-use algebra::{Definition, StateModel};
+use algebra::{CheckedStateModel, Definition, StateModel};
 use expr::{ExprId, ExprPool};
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 use std::collections::{BTreeSet, HashMap};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -198,28 +197,33 @@ struct Names<'m> {
 }
 
 impl CompiledModel {
-    /// Compile `model`.
+    /// Compile `model`, after checking it ([`StateModel::check`], on a copy).
     ///
-    /// Fails if an expression reads a name that is not a state, parameter, derived parameter,
-    /// input, implicit unknown or `t`, if a requested output does not exist, or if the JIT
-    /// is unavailable (choose [`Backend::Interpreter`] then).
+    /// Fails if the model does not pass the check ([`CodegenError::InvalidModel`]: sizes,
+    /// sparse patterns, names, an expression reading a name that is not a state, parameter,
+    /// derived parameter, input, implicit unknown or `t`), if a requested output does not
+    /// exist, or if the JIT is unavailable (choose [`Backend::Interpreter`] then).
     pub fn new(model: &StateModel, config: &ModelConfig) -> Result<CompiledModel, CodegenError> {
-        validate(model)?;
-        let hoisted = if config.keep_divisions {
-            None
-        } else {
-            crate::hoist::reciprocals(model)
-        };
-        let model = hoisted.as_ref().unwrap_or(model);
+        CompiledModel::from_checked(model.clone().check()?, config)
+    }
+
+    /// Compile a model already checked by [`StateModel::check`]: the reciprocals are hoisted
+    /// (unless [`ModelConfig::keep_divisions`]) and the implicit-block sensitivities derived
+    /// by `algebra` in `model` itself, then everything is lowered.
+    ///
+    /// Fails as [`new`](Self::new) does, except that the model is not checked again.
+    pub fn from_checked(
+        mut model: CheckedStateModel,
+        config: &ModelConfig,
+    ) -> Result<CompiledModel, CodegenError> {
+        if !config.keep_divisions {
+            algebra::hoist_reciprocals(&mut model);
+        }
+        let sensitivities = algebra::implicit_sensitivities(&mut model);
+        let model: &StateModel = &model;
         let names = Names::new(model)?;
-        let mut pool = Cow::Borrowed(&model.pool);
-        let sensitivity_roots = if model.implicit.is_empty() {
-            None
-        } else {
-            Some(sensitivity_roots(&mut pool, model, &names.unknown_names))
-        };
         let (output_names, output_roots) = select_outputs(model, config.outputs.as_deref())?;
-        let mut builder = ProgramBuilder::new(&pool);
+        let mut builder = ProgramBuilder::new(&model.pool);
         let prelude = names.prelude(&mut builder)?;
         let rhs = builder.add("rhs", &indexed(&model.rhs), &names.layout)?;
         let outputs = builder.add("outputs", &indexed(&output_roots), &names.layout)?;
@@ -232,16 +236,16 @@ impl CompiledModel {
         let stop_roots: Vec<ExprId> = timed.iter().filter_map(|e| e.at).collect();
         let stop_times = names.stop_times(&mut builder, &stop_roots)?;
         let blocks = names.blocks(&mut builder)?;
-        let sensitivity = match sensitivity_roots {
-            Some((roots, patterns)) => {
+        let sensitivity = match sensitivities {
+            Some(s) => {
+                let roots = [s.dg_dz.values, s.dg_dx.values, s.df_dz.values].concat();
                 let function =
                     builder.add("implicit sensitivity", &indexed(&roots), &names.layout)?;
-                let [dg_dz, dg_dx, df_dz] = patterns;
                 Some(Sensitivity {
                     function,
-                    dg_dz,
-                    dg_dx,
-                    df_dz,
+                    dg_dz: s.dg_dz.pattern,
+                    dg_dx: s.dg_dx.pattern,
+                    df_dz: s.df_dz.pattern,
                 })
             }
             None => None,
@@ -262,6 +266,7 @@ impl CompiledModel {
             .map(|entry| {
                 jacobian_pattern
                     .binary_search(entry)
+                    // A checked model's pattern is sorted without repeats: this cannot fail.
                     .map_err(|_| CodegenError::InvalidModel {
                         detail: format!(
                             "Jacobian entry {entry:?} is missing from the total pattern \
@@ -781,69 +786,6 @@ impl CompiledModel {
     }
 }
 
-/// Check the sizes that the compiled functions' buffers rely on.
-fn validate(model: &StateModel) -> Result<(), CodegenError> {
-    let invalid = |detail: String| Err(CodegenError::InvalidModel { detail });
-    let (n_x, n_z) = (
-        model.states.len(),
-        model
-            .implicit
-            .iter()
-            .map(|b| b.unknowns.len())
-            .sum::<usize>(),
-    );
-    if model.rhs.len() != n_x {
-        return invalid(format!(
-            "{} states but {} right-hand sides",
-            n_x,
-            model.rhs.len()
-        ));
-    }
-    let mut matrices = vec![("jacobian", &model.jacobian, n_x, n_x)];
-    if model.unknown_jacobian.rows != 0 || model.unknown_jacobian.cols != 0 {
-        matrices.push(("unknown_jacobian", &model.unknown_jacobian, n_x, n_z));
-    }
-    for (i, block) in model.implicit.iter().enumerate() {
-        let n = block.unknowns.len();
-        if block.residuals.len() != n {
-            return invalid(format!(
-                "implicit block {i} has {n} unknowns but {} residuals",
-                block.residuals.len()
-            ));
-        }
-        matrices.push(("implicit block jacobian", &block.jacobian, n, n));
-        matrices.push((
-            "implicit block state_jacobian",
-            &block.state_jacobian,
-            n,
-            n_x,
-        ));
-    }
-    for (name, matrix, rows, cols) in matrices {
-        let outside = matrix
-            .pattern
-            .iter()
-            .find(|&&(r, c)| r as usize >= rows || c as usize >= cols);
-        if matrix.rows != rows
-            || matrix.cols != cols
-            || matrix.values.len() != matrix.pattern.len()
-            || outside.is_some()
-        {
-            return invalid(format!(
-                "{name} is {}×{} with {} entries for {} positions, expected {rows}×{cols}{}",
-                matrix.rows,
-                matrix.cols,
-                matrix.values.len(),
-                matrix.pattern.len(),
-                outside
-                    .map(|(r, c)| format!(", and has an entry at ({r}, {c})"))
-                    .unwrap_or_default()
-            ));
-        }
-    }
-    Ok(())
-}
-
 /// `(root, i)` for each root.
 fn indexed(roots: &[ExprId]) -> Vec<(ExprId, usize)> {
     roots
@@ -1001,81 +943,6 @@ fn select_outputs(
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok((requested.to_vec(), roots))
-}
-
-type SensitivityRoots = (Vec<ExprId>, [Vec<(u32, u32)>; 3]);
-
-/// The entries of `∂G/∂z` (every block's residuals against every unknown), `∂G/∂x` and
-/// `∂f/∂z`: roots in that order, and the three patterns (rows and columns over all blocks).
-///
-/// They come from the model (each block's `jacobian` and `state_jacobian`, and
-/// `unknown_jacobian`); only what the model does not carry is differentiated here, in a copy
-/// of the pool: a residual reading another block's unknowns, or a model without
-/// `unknown_jacobian`.
-fn sensitivity_roots(
-    pool: &mut Cow<'_, ExprPool>,
-    model: &StateModel,
-    unknowns: &[String],
-) -> SensitivityRoots {
-    // Pattern and roots of each of the three matrices, concatenated at the end.
-    let mut patterns: [Vec<(u32, u32)>; 3] = Default::default();
-    let mut roots: [Vec<ExprId>; 3] = Default::default();
-    let mut offset = 0;
-    for block in &model.implicit {
-        let own = offset..offset + block.unknowns.len();
-        for (i, &g) in block.residuals.iter().enumerate() {
-            let vars = pool.free_vars(g);
-            for (j, unknown) in unknowns.iter().enumerate() {
-                let entry = if own.contains(&j) {
-                    block.jacobian.get(i, j - offset)
-                } else if vars.contains(unknown) {
-                    nonzero(pool.to_mut(), g, unknown)
-                } else {
-                    None
-                };
-                if let Some(d) = entry {
-                    patterns[0].push(((offset + i) as u32, j as u32));
-                    roots[0].push(d);
-                }
-            }
-        }
-        for (&(r, c), &v) in block
-            .state_jacobian
-            .pattern
-            .iter()
-            .zip(&block.state_jacobian.values)
-        {
-            patterns[1].push((r + offset as u32, c));
-            roots[1].push(v);
-        }
-        offset += block.unknowns.len();
-    }
-    let df_dz = &model.unknown_jacobian;
-    if df_dz.cols == unknowns.len() && df_dz.rows == model.rhs.len() {
-        patterns[2].extend_from_slice(&df_dz.pattern);
-        roots[2].extend_from_slice(&df_dz.values);
-    } else {
-        for (i, &f) in model.rhs.iter().enumerate() {
-            let vars = pool.free_vars(f);
-            for (j, unknown) in unknowns.iter().enumerate() {
-                if let Some(d) = vars
-                    .contains(unknown)
-                    .then(|| nonzero(pool.to_mut(), f, unknown))
-                    .flatten()
-                {
-                    patterns[2].push((i as u32, j as u32));
-                    roots[2].push(d);
-                }
-            }
-        }
-    }
-    (roots.concat(), patterns)
-}
-
-/// `∂e/∂name`, unless it simplifies to the constant 0.
-fn nonzero(pool: &mut ExprPool, e: ExprId, name: &str) -> Option<ExprId> {
-    let d = pool.diff(e, name);
-    (pool.const_value(d) != Some(0.0)).then_some(d)
 }
 
 /// `∂f/∂x`'s pattern, plus every `(i, k)` that can be non-zero through the unknowns: rows of

@@ -447,8 +447,13 @@ fn an_unknown_name_in_the_model_is_an_error() {
         parameters: &[("k", 1.0)],
         ..Spec::default()
     });
+    // Found by algebra's check, which names the expression.
     let err = CompiledModel::new(&model, &ModelConfig::default()).unwrap_err();
-    assert_eq!(err.to_string(), "unknown variable `typo` in function `rhs`");
+    assert_eq!(
+        err.to_string(),
+        "invalid state model: rhs[0] (dx/dt) reads `typo`, which is not a state, parameter, \
+         derived parameter, input, implicit unknown or `t`"
+    );
 }
 
 #[test]

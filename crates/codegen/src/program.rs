@@ -5,7 +5,8 @@ use crate::error::CodegenError;
 use crate::interp::{self, Inputs};
 use crate::jit::{self, JitProgram, OptLevel, RawFn};
 use crate::layout::Layout;
-use crate::lower::{self, Tape};
+use crate::lower;
+use crate::tape::Tape;
 use expr::{ExprId, ExprPool};
 use serde::{Deserialize, Serialize};
 
