@@ -373,3 +373,178 @@ fn described(model: &StateModel, role: ExprRole) -> String {
         None => role.to_string(),
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{self, every_field_model};
+    use crate::{Definition, reduce};
+    use expr::ExprId;
+
+    /// The check's error on `every_field_model` edited by `edit`: its message and role.
+    fn refused(edit: impl FnOnce(&mut StateModel)) -> (String, Option<ExprRole>) {
+        let mut model = every_field_model();
+        edit(&mut model);
+        match model.check().unwrap_err() {
+            AlgebraError::InvalidStateModel { role, detail } => (detail, role),
+            other => panic!("expected an invalid state model, got {other}"),
+        }
+    }
+
+    #[test]
+    fn reduced_and_hand_written_models_pass() {
+        every_field_model().check().unwrap();
+        for fixture in [
+            fixtures::inertia_load(),
+            fixtures::detailed_cylinder(),
+            fixtures::induction_motor(),
+            fixtures::cylinder_load(),
+            fixtures::valve_cylinder_load(),
+        ] {
+            let model = reduce(&fixture.derive()).unwrap();
+            let states = model.state_names().len();
+            let checked = model.check().unwrap();
+            assert_eq!(checked.states.len(), states);
+        }
+        // A model without `unknown_jacobian` (written before it existed) passes.
+        let mut model = every_field_model();
+        model.unknown_jacobian.rows = 0;
+        model.unknown_jacobian.cols = 0;
+        model.unknown_jacobian.pattern.clear();
+        model.unknown_jacobian.values.clear();
+        model.check().unwrap();
+    }
+
+    #[test]
+    fn sizes_and_patterns() {
+        let (detail, role) = refused(|m| {
+            m.rhs.pop();
+        });
+        assert_eq!(
+            (detail.as_str(), role),
+            ("2 states but 1 right-hand sides", None)
+        );
+        let (detail, _) = refused(|m| m.jacobian.pattern[0] = (7, 0));
+        assert_eq!(
+            detail,
+            "jacobian is 2×2 with 3 entries for 3 positions, expected 2×2, and has an entry at (7, 0)"
+        );
+        let (detail, _) = refused(|m| m.unknown_jacobian.cols = 3);
+        assert_eq!(
+            detail,
+            "unknown_jacobian is 2×3 with 2 entries for 2 positions, expected 2×2"
+        );
+        let (detail, _) = refused(|m| {
+            let extra = m.rhs[0];
+            m.implicit[1].residuals.push(extra);
+        });
+        assert_eq!(detail, "implicit block 1 has 1 unknowns but 2 residuals");
+        let (detail, _) = refused(|m| m.implicit[0].state_jacobian.values.clear());
+        assert_eq!(
+            detail,
+            "implicit[0].state_jacobian is 1×2 with 0 entries for 1 positions, expected 1×2"
+        );
+        let (detail, role) = refused(|m| m.jacobian.pattern.swap(0, 1));
+        assert_eq!(
+            detail,
+            "jacobian pattern is not row-major without repeats: entry 1 at (0, 0) comes after (1, 0)"
+        );
+        let entry = ExprRole::MatrixEntry {
+            matrix: MatrixRole::Jacobian,
+            index: 1,
+        };
+        assert_eq!(role, Some(entry));
+        let (detail, _) = refused(|m| m.jacobian.pattern[1] = (0, 0));
+        assert!(
+            detail.contains("entry 1 at (0, 0) comes after (0, 0)"),
+            "{detail}"
+        );
+    }
+
+    #[test]
+    fn expressions_must_be_nodes_and_zeros_zero() {
+        let (detail, role) = refused(|m| m.rhs[0] = ExprId(9999));
+        assert!(
+            detail.starts_with("rhs[0] is expression 9999, which is not a node of the pool ("),
+            "{detail}"
+        );
+        assert_eq!(role, Some(ExprRole::Rhs(0)));
+        let (detail, role) = refused(|m| m.jacobian.zero = m.pool.var("k"));
+        assert_eq!(detail, "jacobian.zero is `k`, not the constant 0");
+        assert_eq!(role, Some(ExprRole::MatrixZero(MatrixRole::Jacobian)));
+    }
+
+    #[test]
+    fn names_are_distinct() {
+        let (detail, _) = refused(|m| m.parameters[1].name = "x".into());
+        assert_eq!(detail, "`x` names two things: a state and a parameter");
+        let (detail, _) = refused(|m| m.inputs[0].name = "t".into());
+        assert_eq!(detail, "`t` names two things: the time and an input");
+        let (detail, _) = refused(|m| m.implicit[1].unknowns[0] = "w".into());
+        assert_eq!(
+            detail,
+            "`w` names two things: an implicit unknown and an implicit unknown"
+        );
+    }
+
+    #[test]
+    fn expressions_read_only_what_is_defined_where_they_are_evaluated() {
+        let (detail, role) = refused(|m| {
+            let value = m.pool.parse("2*c").unwrap();
+            let d = Definition {
+                name: "d".into(),
+                value,
+            };
+            m.prelude.insert(0, d);
+        });
+        assert_eq!(
+            detail,
+            "prelude[0] (`d`) reads `c`, which is not a parameter or an earlier derived parameter"
+        );
+        assert_eq!(role, Some(ExprRole::Prelude(0)));
+        let (detail, role) = refused(|m| m.events[0].at = Some(m.pool.var("x")));
+        assert_eq!(
+            detail,
+            "events[0].at reads `x`, which is not a parameter or derived parameter"
+        );
+        assert_eq!(role, Some(ExprRole::EventAt(0)));
+        let (detail, role) = refused(|m| m.outputs[0].value = m.pool.parse("x*typo").unwrap());
+        assert_eq!(
+            detail,
+            "outputs[0] (`q`) reads `typo`, which is not a state, parameter, derived parameter, \
+             input, implicit unknown or `t`"
+        );
+        assert_eq!(role, Some(ExprRole::Output(0)));
+        let (detail, role) = refused(|m| {
+            m.inputs[0].value = m.pool.parse("2*u2").unwrap();
+            let value = m.pool.parse("u + t").unwrap();
+            m.inputs.push(Definition {
+                name: "u2".into(),
+                value,
+            });
+        });
+        assert_eq!(detail, "inputs read each other in a cycle: u, u2");
+        assert_eq!(role, Some(ExprRole::Input(0)));
+    }
+
+    #[test]
+    fn a_checked_model_reads_as_json_through_the_check() {
+        let checked = every_field_model().check().unwrap();
+        let json = serde_json::to_string(&checked).unwrap();
+        // The same JSON as the plain model's.
+        assert_eq!(json, serde_json::to_string(&every_field_model()).unwrap());
+        let back: CheckedStateModel = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.rhs, checked.rhs);
+        let mut broken = every_field_model();
+        broken.rhs.pop();
+        let json = serde_json::to_string(&broken).unwrap();
+        let err = serde_json::from_str::<CheckedStateModel>(&json).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "invalid state model: 2 states but 1 right-hand sides"
+        );
+        // A plain model still reads without the check.
+        assert!(serde_json::from_str::<StateModel>(&json).is_ok());
+    }
+}

@@ -2,7 +2,10 @@
 //! API, with the causal strokes the book draws (seed-bondgraphs.md §7).
 
 use crate::derive::{DeriveConfig, derive_from_strokes};
-use crate::equations::EquationSet;
+use crate::equations::{Definition, EquationSet, ParameterValue};
+use crate::state_model::{
+    ImplicitBlock, Output, SparseMatrix, State, StateKind, StateModel, SwitchingFunction,
+};
 use crate::strokes::Strokes;
 use expr::units::Dimension;
 use graph::{
@@ -299,4 +302,104 @@ pub(crate) fn eval(model: &crate::StateModel, id: expr::ExprId, at: &BTreeMap<St
 /// Whether `a` and `b` agree to a relative tolerance.
 pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+}
+
+/// `∂rows/∂columns` of expressions in `pool`, structurally non-zero entries only.
+fn sparse(pool: &mut expr::ExprPool, rows: &[expr::ExprId], columns: &[&str]) -> SparseMatrix {
+    let zero = pool.num(0.0);
+    let (mut pattern, mut values) = (Vec::new(), Vec::new());
+    for (i, &row) in rows.iter().enumerate() {
+        for (j, column) in columns.iter().enumerate() {
+            let d = pool.diff(row, column);
+            if pool.depends_on(row, column) && d != zero {
+                pattern.push((i as u32, j as u32));
+                values.push(d);
+            }
+        }
+    }
+    SparseMatrix {
+        rows: rows.len(),
+        cols: columns.len(),
+        pattern,
+        values,
+        zero,
+    }
+}
+
+/// A hand-written state model with something in every expression field: two states, a
+/// derived parameter, an input, an output, two implicit blocks (the second reading the first's
+/// unknown) and two switching functions (one at a stop time).
+pub(crate) fn every_field_model() -> StateModel {
+    let mut pool = expr::ExprPool::new();
+    let mut parse = |text: &str| pool.parse(text).unwrap();
+    let rhs = vec![parse("(u - x)/c + w"), parse("x*k - y/m + v")];
+    let prelude = vec![Definition {
+        name: "c".into(),
+        value: parse("k*m"),
+    }];
+    let inputs = vec![Definition {
+        name: "u".into(),
+        value: parse("step(t, 1, 0, 1)"),
+    }];
+    let outputs = vec![Output {
+        name: "q".into(),
+        kind: crate::VariableKind::Flow,
+        value: parse("x*u/c"),
+    }];
+    let residuals = [vec![parse("w - x/k")], vec![parse("v*v*v + v - w - y")]];
+    let events = vec![
+        SwitchingFunction {
+            value: parse("t - 1"),
+            origin: "step(t, 1, 0, 1)".into(),
+            at: Some(parse("1")),
+        },
+        SwitchingFunction {
+            value: parse("x - m"),
+            origin: "relief".into(),
+            at: None,
+        },
+    ];
+    let states = ["x", "y"];
+    let jacobian = sparse(&mut pool, &rhs, &states);
+    let unknown_jacobian = sparse(&mut pool, &rhs, &["w", "v"]);
+    let implicit = (["w", "v"].iter().zip(residuals))
+        .map(|(&unknown, residuals)| ImplicitBlock {
+            unknowns: vec![unknown.to_string()],
+            jacobian: sparse(&mut pool, &residuals, &[unknown]),
+            state_jacobian: sparse(&mut pool, &residuals, &states),
+            residuals,
+            initial_guess: vec![0.0],
+            elements: Vec::new(),
+        })
+        .collect();
+    let parameter = |name: &str, value| ParameterValue {
+        name: name.into(),
+        value,
+        unit: String::new(),
+        dimension: Dimension::DIMENSIONLESS,
+    };
+    StateModel {
+        pool,
+        states: states
+            .iter()
+            .map(|name| State {
+                name: name.to_string(),
+                kind: StateKind::CapacitorEffort,
+                element: name.to_string(),
+                initial: 0.0,
+            })
+            .collect(),
+        inputs,
+        parameters: vec![parameter("k", 2.0), parameter("m", 3.0)],
+        prelude,
+        outputs,
+        rhs,
+        jacobian,
+        unknown_jacobian,
+        implicit,
+        execution_order: Vec::new(),
+        algebraic_loops: Vec::new(),
+        eliminations: Vec::new(),
+        events,
+    }
 }

@@ -170,3 +170,99 @@ impl Hoisted {
         var
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{self, Rng, every_field_model, point};
+    use crate::{ExprRole, StateModel, reduce};
+    use std::collections::BTreeMap;
+
+    /// Every expression of `before` and `after` (the same model before and after hoisting) at
+    /// seeded random points: equal to a few units in the last place.
+    fn same_values(before: &StateModel, after: &StateModel, names: &[&str]) {
+        let mut rng = Rng::new(7);
+        for _ in 0..20 {
+            let values: Vec<(&str, f64)> =
+                names.iter().map(|&n| (n, rng.uniform(-3.0, 3.0))).collect();
+            let (at_before, at_after) = (point(before, &values), point(after, &values));
+            let old: BTreeMap<ExprRole, f64> = (before.expressions())
+                .map(|(role, id)| (role, fixtures::eval(before, id, &at_before)))
+                .collect();
+            for (role, id) in after.expressions() {
+                // The new derived parameters have no counterpart.
+                let Some(&old) = old.get(&role) else {
+                    assert!(matches!(role, ExprRole::Prelude(_)), "{role}");
+                    continue;
+                };
+                let new = fixtures::eval(after, id, &at_after);
+                assert!(
+                    (new - old).abs() <= 4.0 * f64::EPSILON * old.abs(),
+                    "{role}: {new} vs {old}"
+                );
+            }
+        }
+    }
+
+    /// Whether any node reachable from `roots` divides by something that is not a constant.
+    fn divides(model: &StateModel, roots: &[ExprId]) -> bool {
+        (model.pool.reachable(roots).into_iter()).any(|id| {
+            matches!(model.pool.node(id), Node::Binary(BinaryOp::Div, _, b)
+                if model.pool.const_value(*b).is_none())
+        })
+    }
+
+    #[test]
+    fn divisions_by_parameters_become_products_by_prelude_reciprocals() {
+        let before = reduce(&fixtures::valve_cylinder_load().derive()).unwrap();
+        let mut model = before.clone().check().unwrap();
+        assert!(divides(&model, &model.rhs));
+        assert_eq!(hoist_reciprocals(&mut model), 2);
+        let names: Vec<&str> = model.prelude.iter().map(|d| d.name.as_str()).collect();
+        // In the order of the divisions' nodes.
+        assert_eq!(names, ["Ca", "1/Im", "1/Ca"]);
+        assert_eq!(
+            model.pool.display(model.prelude[2].value).to_string(),
+            "1/Ca"
+        );
+        assert!(!divides(&model, &model.rhs), "{}", *model);
+        // `A/Im` in the Jacobian waits on nothing and stays a division.
+        assert!(divides(&model, &model.jacobian.values));
+        same_values(&before, &model, &["t", "Pa", "Xm_dot", "xv"]);
+        // Nothing is left to hoist, and the model is still checked.
+        assert_eq!(hoist_reciprocals(&mut model), 0);
+        model.into_model().check().unwrap();
+    }
+
+    #[test]
+    fn every_field_is_rewritten_and_a_taken_name_is_left_alone() {
+        let before = every_field_model();
+        let mut model = before.clone().check().unwrap();
+        assert_eq!(hoist_reciprocals(&mut model), 3);
+        let names: Vec<&str> = model.prelude.iter().map(|d| d.name.as_str()).collect();
+        assert_eq!(names, ["c", "1/c", "1/m", "1/k"]);
+        // The RHS, the output and the first block's residual no longer divide; its state
+        // Jacobian `-1/k` waits on nothing and still does.
+        let block = &model.implicit[0];
+        for roots in [&model.rhs, &block.residuals] {
+            assert!(!divides(&model, roots), "{}", *model);
+        }
+        assert!(!divides(&model, &[model.outputs[0].value]));
+        assert!(divides(&model, &block.state_jacobian.values));
+        same_values(&before, &model, &["t", "x", "y", "u", "w", "v"]);
+
+        // A derived parameter already called `1/m` keeps `y/m` a division.
+        let mut before = every_field_model();
+        let value = before.pool.parse("1/m").unwrap();
+        before.prelude.push(crate::Definition {
+            name: "1/m".into(),
+            value,
+        });
+        let mut model = before.clone().check().unwrap();
+        assert_eq!(hoist_reciprocals(&mut model), 2);
+        assert!(divides(&model, &[model.rhs[1]]));
+        let model = model.into_model().check().unwrap();
+        same_values(&before, &model, &["t", "x", "y", "u", "w", "v"]);
+    }
+}

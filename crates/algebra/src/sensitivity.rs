@@ -130,3 +130,65 @@ fn nonzero(pool: &mut ExprPool, e: ExprId, name: &str) -> Option<ExprId> {
     let d = pool.diff(e, name);
     (pool.const_value(d) != Some(0.0)).then_some(d)
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{self, every_field_model, point};
+    use crate::reduce;
+
+    #[test]
+    fn blocks_chain_through_an_earlier_blocks_unknown() {
+        let mut model = every_field_model().check().unwrap();
+        let s = implicit_sensitivities(&mut model).unwrap();
+        // Block 1's residual `v³ + v − w − y` reads block 0's unknown `w`: ∂g1/∂w = −1 is the
+        // one entry the model does not carry.
+        assert_eq!(s.dg_dz.pattern, [(0, 0), (1, 0), (1, 1)]);
+        assert_eq!((s.dg_dz.rows, s.dg_dz.cols), (2, 2));
+        assert_eq!(s.dg_dz.values[0], model.implicit[0].jacobian.values[0]);
+        assert_eq!(s.dg_dz.values[2], model.implicit[1].jacobian.values[0]);
+        let at = point(
+            &model,
+            &[("x", 1.0), ("y", 2.0), ("w", 0.5), ("v", 0.25), ("u", 1.0)],
+        );
+        assert_eq!(fixtures::eval(&model, s.dg_dz.values[1], &at), -1.0);
+        // ∂G/∂x stacks the blocks' state Jacobians; ∂f/∂z is the model's own.
+        assert_eq!(s.dg_dx.pattern, [(0, 0), (1, 1)]);
+        assert_eq!((s.dg_dx.rows, s.dg_dx.cols), (2, 2));
+        assert_eq!(
+            s.dg_dx.values[1],
+            model.implicit[1].state_jacobian.values[0]
+        );
+        assert_eq!(s.df_dz.pattern, model.unknown_jacobian.pattern);
+        assert_eq!(s.df_dz.values, model.unknown_jacobian.values);
+        assert_eq!(model.pool.const_value(s.df_dz.zero), Some(0.0));
+        // The model is still checked.
+        model.into_model().check().unwrap();
+    }
+
+    #[test]
+    fn a_model_without_unknown_jacobian_gets_it_derived() {
+        let full = every_field_model();
+        let mut model = every_field_model();
+        model.unknown_jacobian.rows = 0;
+        model.unknown_jacobian.cols = 0;
+        model.unknown_jacobian.pattern.clear();
+        model.unknown_jacobian.values.clear();
+        let mut model = model.check().unwrap();
+        let s = implicit_sensitivities(&mut model).unwrap();
+        assert_eq!((s.df_dz.rows, s.df_dz.cols), (2, 2));
+        assert_eq!(s.df_dz.pattern, full.unknown_jacobian.pattern);
+        // The same derivatives (hash-consed: the same nodes).
+        assert_eq!(s.df_dz.values, full.unknown_jacobian.values);
+    }
+
+    #[test]
+    fn no_blocks_no_sensitivities() {
+        let model = reduce(&fixtures::valve_cylinder_load().derive()).unwrap();
+        let mut model = model.check().unwrap();
+        let nodes = model.pool.len();
+        assert_eq!(implicit_sensitivities(&mut model), None);
+        assert_eq!(model.pool.len(), nodes);
+    }
+}

@@ -164,3 +164,83 @@ impl StateModel {
         walk!(self, visit, iter_mut, mut);
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::fixtures::every_field_model;
+    use std::collections::HashMap;
+
+    #[test]
+    fn every_expression_field_is_visited_once_in_field_order() {
+        let model = every_field_model();
+        let roles: Vec<String> = model.expressions().map(|(r, _)| r.to_string()).collect();
+        assert_eq!(
+            roles,
+            [
+                "inputs[0]",
+                "prelude[0]",
+                "outputs[0]",
+                "rhs[0]",
+                "rhs[1]",
+                "jacobian.values[0]",
+                "jacobian.values[1]",
+                "jacobian.values[2]",
+                "jacobian.zero",
+                "unknown_jacobian.values[0]",
+                "unknown_jacobian.values[1]",
+                "unknown_jacobian.zero",
+                "implicit[0].residuals[0]",
+                "implicit[0].jacobian.values[0]",
+                "implicit[0].jacobian.zero",
+                "implicit[0].state_jacobian.values[0]",
+                "implicit[0].state_jacobian.zero",
+                "implicit[1].residuals[0]",
+                "implicit[1].jacobian.values[0]",
+                "implicit[1].jacobian.zero",
+                "implicit[1].state_jacobian.values[0]",
+                "implicit[1].state_jacobian.zero",
+                "events[0].value",
+                "events[0].at",
+                "events[1].value",
+            ]
+        );
+        // The ids are the fields' own.
+        let ids: HashMap<ExprRole, ExprId> = model.expressions().collect();
+        assert_eq!(ids[&ExprRole::Rhs(1)], model.rhs[1]);
+        assert_eq!(ids[&ExprRole::EventAt(0)], model.events[0].at.unwrap());
+        let entry = ExprRole::MatrixEntry {
+            matrix: MatrixRole::BlockStateJacobian(1),
+            index: 0,
+        };
+        assert_eq!(ids[&entry], model.implicit[1].state_jacobian.values[0]);
+        assert_eq!(ids.len(), 25, "every role is distinct");
+    }
+
+    #[test]
+    fn map_expressions_rewrites_every_field() {
+        let mut model = every_field_model();
+        // A distinct constant for each expression, by role.
+        let roles: Vec<ExprRole> = model.expressions().map(|(r, _)| r).collect();
+        let replacement: HashMap<ExprRole, ExprId> = (roles.iter().enumerate())
+            .map(|(i, &r)| (r, model.pool.num(1000.0 + i as f64)))
+            .collect();
+        let mut seen = Vec::new();
+        model.map_expressions(|role, old| {
+            seen.push((role, old));
+            replacement[&role]
+        });
+        assert_eq!(seen.iter().map(|s| s.0).collect::<Vec<_>>(), roles);
+        for (role, id) in model.expressions() {
+            assert_eq!(id, replacement[&role], "{role}");
+        }
+        let value = |id: ExprId| model.pool.const_value(id).unwrap();
+        assert_eq!(value(model.inputs[0].value), 1000.0);
+        assert_eq!(value(model.implicit[1].state_jacobian.zero), 1021.0);
+        assert_eq!(value(model.events[0].at.unwrap()), 1023.0);
+        assert_eq!(value(model.events[1].value), 1024.0);
+        // A switching function without a stop time keeps none.
+        assert_eq!(model.events[1].at, None);
+    }
+}
