@@ -302,6 +302,12 @@ impl CompiledModel {
         })
     }
 
+    /// The compiled functions (for tests that read their tapes).
+    #[cfg(test)]
+    pub(crate) fn program(&self) -> &Program {
+        &self.program
+    }
+
     /// A fresh work space for this model, with the unknowns at the blocks' initial guesses.
     pub fn workspace(&self) -> Workspace {
         let (n_x, n_z) = (self.n_states(), self.unknown_names.len());

@@ -220,6 +220,45 @@ impl Program {
         self.tape(f).map(|t| t.ops.len())
     }
 
+    /// The text form of function `f` as both back ends run it: a header with its slice
+    /// lengths, one operation per line (registers `r0`, `r1`, … in execution order; arguments
+    /// `t`, `x[i]`, `p[i]`, `z[i]`; constants exact), where each output comes from, and the
+    /// tables it reads. Deterministic: the same expressions give the same text.
+    ///
+    /// ```
+    /// use codegen::{CompileConfig, Layout, ProgramBuilder};
+    /// let mut pool = expr::ExprPool::new();
+    /// let f = pool.parse("k*x + 1").unwrap();
+    /// let mut layout = Layout::new();
+    /// layout.state("x")?;
+    /// layout.parameter("k")?;
+    /// let mut builder = ProgramBuilder::new(&pool);
+    /// let id = builder.add("f", &[(f, 0)], &layout)?;
+    /// let program = builder.build(&CompileConfig::default())?;
+    /// assert_eq!(program.function_text(id)?, "\
+    /// function `f` (x[1], p[1], z[0]) -> out[1]
+    ///   r0 = p[0]
+    ///   r1 = x[0]
+    ///   r2 = mul r0, r1
+    ///   r3 = const 1.0
+    ///   r4 = add r2, r3
+    ///   out[0] = r4
+    /// ");
+    /// # Ok::<(), codegen::CodegenError>(())
+    /// ```
+    pub fn function_text(&self, f: FunctionId) -> Result<String, CodegenError> {
+        self.tape(f).map(|t| t.to_string())
+    }
+
+    /// The function called `name` (the first, if several are).
+    #[cfg(test)]
+    pub(crate) fn function_named(&self, name: &str) -> Option<FunctionId> {
+        self.tapes
+            .iter()
+            .position(|t| t.name == name)
+            .map(FunctionId)
+    }
+
     pub(crate) fn tape(&self, f: FunctionId) -> Result<&Tape, CodegenError> {
         self.tapes.get(f.0).ok_or(CodegenError::UnknownFunction {
             index: f.0,

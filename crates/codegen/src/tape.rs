@@ -190,3 +190,102 @@ impl fmt::Display for Tape {
         Ok(())
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use crate::fixtures::{self, Spec};
+    use crate::layout::Layout;
+    use crate::lower::lower;
+    use crate::{Backend, CompiledModel, ModelConfig};
+    use expr::ExprPool;
+
+    /// The text of the function `name` of `model` compiled with `config` (interpreter: the
+    /// tapes are the same for both back ends).
+    fn function(model: &algebra::StateModel, config: ModelConfig, name: &str) -> String {
+        let config = ModelConfig {
+            compile: crate::CompileConfig::with_backend(Backend::Interpreter),
+            ..config
+        };
+        let m = CompiledModel::new(model, &config).unwrap();
+        let program = m.program();
+        program
+            .function_text(program.function_named(name).unwrap())
+            .unwrap()
+    }
+
+    #[test]
+    fn every_operation_prints() {
+        let mut pool = ExprPool::new();
+        let table = pool
+            .define_table("flow", vec![0.0, 1.0, 2.0], vec![0.0, 1e-3, 4e-3])
+            .unwrap();
+        let q = pool.parse("flow(t)").unwrap();
+        let slope = {
+            let t = pool.var("t");
+            pool.table_slope(table, t)
+        };
+        let u = pool
+            .parse("step(t, 1, 0, 2) + ramp(t, 0, 1, 0, 1) + sine(t, 1, 50, 0, 0)")
+            .unwrap();
+        let e = pool
+            .parse(
+                "-x/k + x^2 - w*u + if(x < k, sqrt(x), abs(x)) + min(x, k, w) + atan2(x, k) \
+                 + pow(x, 3) + exp(x) + (x >= 0.5) + (x != k)",
+            )
+            .unwrap();
+        let mut layout = Layout::new();
+        layout.time("t").unwrap();
+        layout.state("x").unwrap();
+        layout.parameter("k").unwrap();
+        layout.unknown("w").unwrap();
+        layout.bind("u", u).unwrap();
+        let tape = lower(&pool, "every op", &[(e, 0), (q, 2), (slope, 1)], &layout).unwrap();
+        insta::assert_snapshot!("every_operation", tape.to_string());
+    }
+
+    #[test]
+    fn valve_cylinder_rhs_with_and_without_hoisted_reciprocals() {
+        let model = fixtures::valve_cylinder();
+        let hoisted = function(&model, ModelConfig::default(), "rhs");
+        let kept = ModelConfig {
+            keep_divisions: true,
+            ..ModelConfig::default()
+        };
+        let divisions = function(&model, kept, "rhs");
+        // Hoisted: the RHS multiplies by `1/Ca` and `1/Im`, p[8] and p[9]; kept: it divides.
+        assert!(
+            hoisted.contains("= p[8]") && !hoisted.contains("div"),
+            "{hoisted}"
+        );
+        assert_eq!(divisions.matches("div").count(), 2, "{divisions}");
+        insta::assert_snapshot!("valve_cylinder_rhs", hoisted);
+        insta::assert_snapshot!("valve_cylinder_rhs_keep_divisions", divisions);
+        let prelude = function(&model, ModelConfig::default(), "prelude");
+        insta::assert_snapshot!("valve_cylinder_prelude", prelude);
+    }
+
+    #[test]
+    fn an_implicit_blocks_residual_jacobian_and_sensitivity() {
+        let model = fixtures::state_model(&Spec {
+            states: &[("P", "(Q - K2*ssqrt(p0))/C", 1e6)],
+            parameters: &[("Q", 1e-4), ("K1", 2e-5), ("K2", 3e-5), ("C", 1e-11)],
+            blocks: &[(&["p0"], &["K1*ssqrt(P - p0) - K2*ssqrt(p0)"], &[0.0])],
+            ..Spec::default()
+        });
+        let text: Vec<String> = [
+            "implicit block 0 residual",
+            "implicit block 0 jacobian",
+            "implicit sensitivity",
+        ]
+        .iter()
+        .map(|name| function(&model, ModelConfig::default(), name))
+        .collect();
+        // The sensitivity writes ∂g/∂z, ∂g/∂x and ∂f/∂z: three outputs.
+        assert_eq!(
+            text[2].lines().next(),
+            Some("function `implicit sensitivity` (x[1], p[5], z[1]) -> out[3]")
+        );
+        insta::assert_snapshot!("series_orifices_block", text.join("\n"));
+    }
+}
