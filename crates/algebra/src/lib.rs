@@ -55,6 +55,14 @@
 //! - [`reduce`] takes the [`EquationSet`] and gives a [`StateModel`]: states, inputs,
 //!   parameters, the prelude in dependency order, every variable as an output, `dx/dt`, the
 //!   sparse Jacobian `∂f/∂x`, implicit blocks for nonlinear loops, and the report lines.
+//! - [`StateModel::check`] validates a model once (sizes, sparse patterns, names, what each
+//!   expression may read) into a [`CheckedStateModel`], the form code generation takes;
+//!   [`StateModel::expressions`] and [`StateModel::map_expressions`] are the one walk over
+//!   every expression field ([`ExprRole`] says which).
+//! - On a checked model, [`hoist_reciprocals`] turns divisions by parameter-only expressions
+//!   into multiplications by derived parameters `1/Ca` of the prelude, and
+//!   [`implicit_sensitivities`] gives `∂G/∂z`, `∂G/∂x` and `∂f/∂z` over all implicit blocks
+//!   for the total Jacobian.
 //!
 //! # Conventions
 //! - **Effort is directed at the causal stroke**: the element at the stroke end receives the

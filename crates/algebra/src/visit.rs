@@ -95,18 +95,19 @@ impl std::fmt::Display for ExprRole {
 /// `$model`, in field order. The one list of the model's expression fields: `expressions` and
 /// `map_expressions` both expand it.
 macro_rules! walk {
+    // A sparse matrix: its entries, then its zero.
     (@matrix $visit:ident, $iter:ident, $role:expr, $matrix:expr $(, $mutability:tt)?) => {{
-        let matrix = $matrix;
         let role = $role;
-        for (index, v) in matrix.values.$iter().enumerate() {
+        for (index, v) in $matrix.values.$iter().enumerate() {
             $visit(ExprRole::MatrixEntry { matrix: role, index }, v);
         }
-        $visit(ExprRole::MatrixZero(role), &$($mutability)? matrix.zero);
+        $visit(ExprRole::MatrixZero(role), &$($mutability)? $matrix.zero);
     }};
     ($model:expr, $visit:ident, $iter:ident $(, $mutability:tt)?) => {{
         let model = $model;
-        // `State::initial` becomes an `ExprId` (an expression of the parameters): then visit it
-        // here, with this one line:
+        // When `State::initial` becomes an `ExprId` (an expression of the parameters), it is
+        // visited here, first, by uncommenting this one line (`ExprRole::StateInitial`, its
+        // printed path and its scope in the check exist already):
         // for (i, s) in model.states.$iter().enumerate() { $visit(ExprRole::StateInitial(i), &$($mutability)? s.initial); }
         for (i, d) in model.inputs.$iter().enumerate() {
             $visit(ExprRole::Input(i), &$($mutability)? d.value);
@@ -120,14 +121,18 @@ macro_rules! walk {
         for (i, r) in model.rhs.$iter().enumerate() {
             $visit(ExprRole::Rhs(i), r);
         }
-        walk!(@matrix $visit, $iter, MatrixRole::Jacobian, &$($mutability)? model.jacobian $(, $mutability)?);
-        walk!(@matrix $visit, $iter, MatrixRole::UnknownJacobian, &$($mutability)? model.unknown_jacobian $(, $mutability)?);
+        let m = MatrixRole::Jacobian;
+        walk!(@matrix $visit, $iter, m, model.jacobian $(, $mutability)?);
+        let m = MatrixRole::UnknownJacobian;
+        walk!(@matrix $visit, $iter, m, model.unknown_jacobian $(, $mutability)?);
         for (block, b) in model.implicit.$iter().enumerate() {
             for (index, r) in b.residuals.$iter().enumerate() {
                 $visit(ExprRole::Residual { block, index }, r);
             }
-            walk!(@matrix $visit, $iter, MatrixRole::BlockJacobian(block), &$($mutability)? b.jacobian $(, $mutability)?);
-            walk!(@matrix $visit, $iter, MatrixRole::BlockStateJacobian(block), &$($mutability)? b.state_jacobian $(, $mutability)?);
+            let m = MatrixRole::BlockJacobian(block);
+            walk!(@matrix $visit, $iter, m, b.jacobian $(, $mutability)?);
+            let m = MatrixRole::BlockStateJacobian(block);
+            walk!(@matrix $visit, $iter, m, b.state_jacobian $(, $mutability)?);
         }
         for (i, e) in model.events.$iter().enumerate() {
             $visit(ExprRole::EventValue(i), &$($mutability)? e.value);

@@ -99,7 +99,9 @@ pub enum CodegenError {
     )]
     ForeignWorkspace,
     /// The state model is inconsistent (sizes that do not match, a Jacobian entry outside
-    /// its matrix): it was not made by `algebra::reduce`, or was edited or deserialised badly.
+    /// its matrix, an expression reading an undefined name: see
+    /// [`StateModel::check`](algebra::StateModel::check), whose message this is): it was not
+    /// made by `algebra::reduce`, or was edited or deserialised badly.
     #[error("invalid state model: {detail}")]
     InvalidModel {
         /// What does not fit.

@@ -46,6 +46,11 @@
 //! from the previous solution kept in the caller's [`Workspace`]; a failure is an error naming
 //! the block, its unknowns, the time, the residual and the iterations. With loops, `jacobian`
 //! is the total derivative `∂f/∂x + ∂f/∂z·dz/dx`.
+//! The symbolic work before lowering is `algebra`'s: the model is checked once
+//! ([`algebra::StateModel::check`]; [`CompiledModel::from_checked`] takes it checked), its
+//! divisions by parameters become products by prelude reciprocals
+//! ([`algebra::hoist_reciprocals`], unless [`ModelConfig::keep_divisions`]) and the implicit
+//! blocks' sensitivities come from [`algebra::implicit_sensitivities`]; this crate lowers.
 //! Parameters are run-time data: changing them never recompiles.
 //!
 //! Below the model, [`ProgramBuilder`] compiles any expressions over a [`Layout`] (time,

@@ -23,9 +23,9 @@ pub struct ModelConfig {
     pub newton: NewtonConfig,
     /// Keep divisions by parameters as divisions. By default (`false`) a division by an
     /// expression of parameters only, `(A·Pa − Kf·v)/Im`, becomes a multiplication by a derived
-    /// parameter `1/Im` computed once in the prelude (and listed among the
-    /// [parameter names](CompiledModel::parameter_names)): a division's latency sits on the
-    /// critical path of every explicit integration step. The product may differ from the
+    /// parameter `1/Im` computed once in the prelude ([`algebra::hoist_reciprocals`]; listed
+    /// among the [parameter names](CompiledModel::parameter_names)): a division's latency sits
+    /// on the critical path of every explicit integration step. The product may differ from the
     /// quotient in the last bit; set this to get results bit-identical to evaluating the
     /// model's expressions.
     #[serde(default)]
