@@ -55,6 +55,14 @@
 //! - [`reduce`] takes the [`EquationSet`] and gives a [`StateModel`]: states, inputs,
 //!   parameters, the prelude in dependency order, every variable as an output, `dx/dt`, the
 //!   sparse Jacobian `∂f/∂x`, implicit blocks for nonlinear loops, and the report lines.
+//! - [`StateModel::check`] validates a model once (sizes, sparse patterns, names, what each
+//!   expression may read) into a [`CheckedStateModel`], the form code generation takes;
+//!   [`StateModel::expressions`] and [`StateModel::map_expressions`] are the one walk over
+//!   every expression field ([`ExprRole`] says which).
+//! - On a checked model, [`hoist_reciprocals`] turns divisions by parameter-only expressions
+//!   into multiplications by derived parameters `1/Ca` of the prelude, and
+//!   [`implicit_sensitivities`] gives `∂G/∂z`, `∂G/∂x` and `∂f/∂z` over all implicit blocks
+//!   for the total Jacobian.
 //!
 //! # Conventions
 //! - **Effort is directed at the causal stroke**: the element at the stroke end receives the
@@ -104,6 +112,7 @@
 
 #![deny(missing_docs)]
 
+mod check;
 mod derivative;
 mod derive;
 mod dimensions;
@@ -112,17 +121,21 @@ mod elements;
 mod equations;
 mod error;
 mod events;
+mod hoist;
 mod jacobian;
 mod latex;
 mod loops;
 mod print;
 mod reduce;
+mod sensitivity;
 mod sort;
 mod state_model;
 mod strokes;
 mod symbolic;
 mod variables;
+mod visit;
 
+pub use check::CheckedStateModel;
 pub use derive::{DeriveConfig, PositionRequest, derive, derive_with};
 pub use document::{
     ImplicitBlockEntry, JacobianEntry, NamedExpression, OutputEntry, ParameterEntry, StateEntry,
@@ -132,12 +145,15 @@ pub use equations::{
     CountCheck, Definition, Equation, EquationKind, EquationSet, Form, ParameterValue,
 };
 pub use error::AlgebraError;
+pub use hoist::hoist_reciprocals;
 pub use reduce::{reduce, reduce_with};
+pub use sensitivity::{ImplicitSensitivities, implicit_sensitivities};
 pub use state_model::{
     ImplicitBlock, Output, ReduceConfig, SparseMatrix, State, StateKind, StateModel,
     SwitchingFunction,
 };
 pub use variables::{Variable, VariableId, VariableKind};
+pub use visit::{ExprRole, MatrixRole};
 
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]

@@ -99,7 +99,9 @@ pub enum CodegenError {
     )]
     ForeignWorkspace,
     /// The state model is inconsistent (sizes that do not match, a Jacobian entry outside
-    /// its matrix): it was not made by `algebra::reduce`, or was edited or deserialised badly.
+    /// its matrix, an expression reading an undefined name: see
+    /// [`StateModel::check`](algebra::StateModel::check), whose message this is): it was not
+    /// made by `algebra::reduce`, or was edited or deserialised badly.
     #[error("invalid state model: {detail}")]
     InvalidModel {
         /// What does not fit.
@@ -129,4 +131,19 @@ pub enum CodegenError {
         /// Why it stopped (`singular Jacobian`, `no convergence`, `non-finite residual`).
         reason: String,
     },
+}
+
+/// A state model that fails [`StateModel::check`](algebra::StateModel::check) is an
+/// [`InvalidModel`](CodegenError::InvalidModel), with the check's message.
+impl From<algebra::AlgebraError> for CodegenError {
+    fn from(error: algebra::AlgebraError) -> Self {
+        match error {
+            algebra::AlgebraError::InvalidStateModel { detail, .. } => {
+                CodegenError::InvalidModel { detail }
+            }
+            other => CodegenError::InvalidModel {
+                detail: other.to_string(),
+            },
+        }
+    }
 }

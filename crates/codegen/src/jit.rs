@@ -8,7 +8,7 @@
 
 use crate::error::CodegenError;
 use crate::fused::{FusedStage, FusedTableau};
-use crate::lower::{Op, Reg, Tape};
+use crate::tape::{Op, Reg, Tape};
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::immediates::Ieee64;
 use cranelift_codegen::ir::{
