@@ -51,6 +51,30 @@ pub struct Input {
     pub description: Option<String>,
 }
 
+/// The initial value of a state (`init Pa = Ps/2` in a model file): an expression of parameters,
+/// derived parameters and numbers, in SI units.
+///
+/// The graph does not know which variables become states (causality decides); `algebra::reduce`
+/// checks that `name` is one and that the value has its dimension.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InitialValue {
+    /// The state it starts: the effort of a C (`Pa`), the flow of an I (`Xm_dot`), the
+    /// `q_<C>` or `p_<I>` of a nonlinear C or I, or an auxiliary displacement or momentum
+    /// (`Xm`, from `signal Xm = displacement of b6 -> Ca`).
+    pub name: String,
+    /// The value, an expression in the graph's pool over parameters, derived parameters and
+    /// numbers only (SI).
+    pub value: expr::ExprId,
+    /// The dimension the value was written in when it is a quantity with a unit (`7 MPa`);
+    /// `None` for an expression, whose dimension follows from its parameters, and for a plain
+    /// number, which is taken in SI units of the state.
+    #[serde(default)]
+    pub dimension: Option<Dimension>,
+    /// A free description.
+    #[serde(default)]
+    pub description: Option<String>,
+}
+
 /// A power bond graph on a petgraph [`StableGraph`]: elements are nodes, power bonds are
 /// directed edges in the power direction (the half-arrow at the target).
 ///
@@ -65,7 +89,8 @@ pub struct BondGraph {
     parameters: BTreeMap<String, Parameter>,
     derived: Vec<DerivedParameter>,
     inputs: BTreeMap<String, Input>,
-    /// The expressions of every law, parameter and input.
+    initial_values: BTreeMap<String, InitialValue>,
+    /// The expressions of every law, parameter, input and initial value.
     pub exprs: ExprPool,
     element_names: HashMap<String, ElementId>,
     bond_names: HashMap<String, BondId>,
@@ -80,6 +105,8 @@ struct BondGraphData {
     #[serde(default)]
     derived: Vec<DerivedParameter>,
     inputs: BTreeMap<String, Input>,
+    #[serde(default)]
+    initial_values: BTreeMap<String, InitialValue>,
     exprs: ExprPool,
 }
 
@@ -101,6 +128,7 @@ impl From<BondGraphData> for BondGraph {
             parameters: data.parameters,
             derived: data.derived,
             inputs: data.inputs,
+            initial_values: data.initial_values,
             exprs: data.exprs,
             element_names,
             bond_names,
@@ -116,6 +144,7 @@ impl From<BondGraph> for BondGraphData {
             parameters: g.parameters,
             derived: g.derived,
             inputs: g.inputs,
+            initial_values: g.initial_values,
             exprs: g.exprs,
         }
     }
@@ -249,6 +278,16 @@ impl BondGraph {
             return Err(GraphError::DuplicateParameter { name: input.name });
         }
         self.inputs.insert(input.name.clone(), input);
+        Ok(())
+    }
+
+    /// Add the initial value of a state; a state has at most one. Whether `name` is a state is
+    /// not known here (causality decides): `algebra::reduce` checks it.
+    pub fn add_initial_value(&mut self, initial: InitialValue) -> Result<(), GraphError> {
+        if self.initial_values.contains_key(&initial.name) {
+            return Err(GraphError::DuplicateInitialValue { name: initial.name });
+        }
+        self.initial_values.insert(initial.name.clone(), initial);
         Ok(())
     }
 
@@ -391,6 +430,11 @@ impl BondGraph {
     /// Inputs by name.
     pub fn inputs(&self) -> &BTreeMap<String, Input> {
         &self.inputs
+    }
+
+    /// Initial values by state name (the states without one start at 0).
+    pub fn initial_values(&self) -> &BTreeMap<String, InitialValue> {
+        &self.initial_values
     }
 
     /// The underlying petgraph graph, read-only, for graph algorithms.

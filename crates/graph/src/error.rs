@@ -32,6 +32,12 @@ pub enum GraphError {
         /// The name used twice.
         name: String,
     },
+    /// A state is given two initial values.
+    #[error("`{name}` is given two initial values")]
+    DuplicateInitialValue {
+        /// The state's name.
+        name: String,
+    },
     /// An id or name refers to no element.
     #[error("no element `{name}`")]
     UnknownElement {

@@ -2,7 +2,8 @@
 //!
 //! This crate holds the *structure*: elements (Se, Sf, R, C, I, TF, GY, their modulated forms,
 //! 0- and 1-junctions), power bonds with their power direction (the half-arrow), signal
-//! (activated) bonds, named parameters in SI units and inputs as functions of time.
+//! (activated) bonds, named parameters in SI units, inputs as functions of time and the initial
+//! values of states.
 //! It holds no causality and no equations: `causality` assigns strokes and returns its own
 //! result, `algebra` derives equations; this graph is never edited by them.
 //!
@@ -45,7 +46,7 @@ mod element;
 mod error;
 
 pub use bond::{Bond, BondEnd, BondId, ElementId, Signal, SignalSource};
-pub use bond_graph::{BondGraph, DerivedParameter, Input, Parameter};
+pub use bond_graph::{BondGraph, DerivedParameter, InitialValue, Input, Parameter};
 pub use element::{Element, ElementKind, Law, PortCount, RPreference};
 pub use error::{GraphError, ValidationErrors};
 

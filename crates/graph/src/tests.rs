@@ -182,3 +182,31 @@ fn symbols_round_trip() {
     );
     assert_eq!(ElementKind::from_symbol("Q"), None);
 }
+
+#[test]
+fn initial_values_are_kept_by_name_once_each_and_serialised() {
+    let mut g = cylinder_load();
+    let half = g.exprs.parse("Ps/2").unwrap();
+    let seven = g.exprs.num(7e6);
+    let initial = |name: &str, value, dimension| InitialValue {
+        name: name.to_string(),
+        value,
+        dimension,
+        description: None,
+    };
+    g.add_initial_value(initial("Xm_dot", half, None)).unwrap();
+    g.add_initial_value(initial("Pa", seven, Some(expr::units::Dimension::PRESSURE)))
+        .unwrap();
+    let err = g.add_initial_value(initial("Pa", half, None)).unwrap_err();
+    assert_eq!(err.to_string(), "`Pa` is given two initial values");
+    // Deterministic order: by name, whatever the order of addition.
+    let names: Vec<&str> = g.initial_values().keys().map(String::as_str).collect();
+    assert_eq!(names, ["Pa", "Xm_dot"]);
+    assert_eq!(g.initial_values()["Pa"].value, seven);
+
+    let json = serde_json::to_string(&g).unwrap();
+    let back: BondGraph = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.initial_values(), g.initial_values());
+    let xm = &back.initial_values()["Xm_dot"];
+    assert_eq!(back.exprs.display(xm.value).to_string(), "Ps/2");
+}
