@@ -7,7 +7,8 @@ use crate::span::{Source, Span};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// A model file, parsed: title, parameters, inputs, tables, elements, bonds and signals.
+/// A model file, parsed: title, parameters, inputs, tables, elements, bonds, signals and the
+/// initial values of states.
 ///
 /// Serialises to the JSON form of the format (see `docs/model-format.md`); spans and the
 /// source are skipped, and equality ignores them, so
@@ -39,6 +40,9 @@ pub struct Model {
     /// Signal (activated) bonds, one per target.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub signals: Vec<SignalDecl>,
+    /// Initial values of states, in file order (`init Pa = Ps/2`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inits: Vec<InitDecl>,
     /// Where the model came from (never serialised).
     #[serde(skip)]
     pub source: Source,
@@ -156,6 +160,71 @@ pub struct DerivedDecl {
     /// The expression text in the source.
     #[serde(skip)]
     pub expr_span: Span,
+}
+
+/// `init NAME = VALUE`: the initial value of a state (`init Pa = 7 MPa`, `init Pa = Ps/2`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitDecl {
+    /// The state's name: a C's effort, an I's flow, the `q_<C>`/`p_<I>` of a nonlinear C or I,
+    /// or a displacement or momentum signal.
+    pub name: String,
+    /// The value: a quantity or an expression of parameters.
+    pub value: InitValue,
+    /// The trailing comment of the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The value (quantity or expression text) in the source; expression error offsets are
+    /// relative to it.
+    #[serde(skip)]
+    pub value_span: Span,
+}
+
+/// The value of an `init`, read like the value of a `param`: a quantity when the text is a
+/// number with an optional unit (`7 MPa`, `0`), an expression of parameters and derived
+/// parameters otherwise (`Ps/2`, numbers in it plain SI).
+///
+/// Serialised as the text after `=` (`"7 MPa"`, `"Ps/2"`), read back by the same rule.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InitValue {
+    /// A number with the unit it was written in; a plain number is in SI units of the state.
+    Quantity(Quantity),
+    /// Expression text over parameters, derived parameters and numbers (SI).
+    Expression(String),
+}
+
+impl InitValue {
+    /// Read value text: a quantity if it is one (see [`Quantity::parse`]), else expression text.
+    pub fn parse(text: &str) -> InitValue {
+        match Quantity::parse(text) {
+            Ok(q) => InitValue::Quantity(q),
+            Err(_) => InitValue::Expression(text.trim().to_string()),
+        }
+    }
+}
+
+impl fmt::Display for InitValue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InitValue::Quantity(q) => write!(f, "{q}"),
+            InitValue::Expression(text) => f.write_str(text),
+        }
+    }
+}
+
+impl Serialize for InitValue {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for InitValue {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Ok(InitValue::parse(&String::deserialize(deserializer)?))
+    }
 }
 
 /// `input NAME = FUNCTION(…)`: a named function of time.
@@ -410,6 +479,15 @@ impl Model {
     pub fn to_json(&self) -> String {
         // Serialising plain data with string keys cannot fail.
         serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+    }
+
+    /// The `init` statement of `name`, if the model has one (the first, if it has several).
+    ///
+    /// Problems with an initial value that only the equations can tell (not a state, the wrong
+    /// dimension; see `algebra::reduce`) are reported at its spans with
+    /// [`Diagnostic::new`](crate::Diagnostic::new) and the model's [`source`](Model::source).
+    pub fn init(&self, name: &str) -> Option<&InitDecl> {
+        self.inits.iter().find(|i| i.name == name)
     }
 
     /// Read a model from its JSON form; `path` names it in diagnostics.

@@ -72,8 +72,8 @@ mod suggest;
 
 pub use diagnostic::{Diagnostic, Diagnostics};
 pub use document::{
-    BondDecl, DerivedDecl, ElementDecl, InputDecl, InputFunction, LawDecl, Model, ParamDecl, Point,
-    Preference, Quantity, SignalDecl, SignalOf, TableDecl,
+    BondDecl, DerivedDecl, ElementDecl, InitDecl, InitValue, InputDecl, InputFunction, LawDecl,
+    Model, ParamDecl, Point, Preference, Quantity, SignalDecl, SignalOf, TableDecl,
 };
 pub use span::{Location, Source, Span};
 

@@ -540,6 +540,28 @@ signal s2 = effort of R1 -> R2
 signal w = effort of b1 -> J
 ",
     ),
+    (
+        "inits",
+        "\
+param Ps = 14 MPa
+param A  = 1 m^2
+param Ca = A/Ps
+input Xv = step(to: 2 mm)
+Se SP effort = Ps
+R  Rv  Qs = Xv*ssqrt(dPv)
+C  Cv  C = Ca
+bond SP -> 1:J1 [SP / Qs] -> 0:J0 [Pa / _] -> Cv
+bond J1 -> Rv [dPv / Qs]
+init Pb = 1 MPa
+init Ps = 1 MPa
+init Pa = Ps/2
+init Pa = Ps
+init Qs = t*A
+init dPv = Xv*Ps + Qs
+init SP = Pz
+init f_b3 = 3 furlong
+",
+    ),
 ];
 
 #[test]
@@ -667,7 +689,7 @@ mod robustness {
         }
 
         #[test]
-        fn model_like_text(text in "((param|input|table|bond|signal|title|R|C|I|Se|Sf|TF|0|1) [A-Za-z0-9_ :=>\\-\\[\\]/(),.*^#]{0,40}\n){0,8}") {
+        fn model_like_text(text in "((param|input|table|bond|signal|init|title|R|C|I|Se|Sf|TF|0|1) [A-Za-z0-9_ :=>\\-\\[\\]/(),.*^#]{0,40}\n){0,8}") {
             never_panics(&text);
         }
 
@@ -739,4 +761,147 @@ fn the_format_docs_agree_with_the_examples() {
         }
     }
     assert_eq!(n_checked, 2);
+}
+
+/// The valve-cylinder example with a variable-volume chamber (so that `Xm` is a displacement
+/// signal) and an initial value of every kind.
+fn valve_cylinder_with_inits() -> String {
+    let text = std::fs::read_to_string(example_path("valve_cylinder_load.hbm")).unwrap();
+    let text = text.replace(
+        "C  Ca                             C = Ca",
+        "MC Ca                            C = (V0 + A*Xm)/B",
+    );
+    assert!(text.contains("MC Ca"), "the example's chamber line changed");
+    text + "\
+signal Xm = displacement of b6 -> Ca
+init Pa     = Ps/2        # half the supply pressure
+init Xm_dot = 0.1 m/s
+init Xm     = 10 mm
+init Qs     = 0           # not a state, which only reduce can tell
+"
+}
+
+#[test]
+fn inits_parse_build_and_have_an_exact_json_twin() {
+    use crate::InitValue;
+    let model = parse("m.hbm", &valve_cylinder_with_inits()).unwrap();
+    let values: Vec<(&str, String)> = model
+        .inits
+        .iter()
+        .map(|i| (i.name.as_str(), format!("{:?}", i.value)))
+        .collect();
+    assert_eq!(values.len(), 4);
+    assert_eq!(model.inits[0].value, InitValue::Expression("Ps/2".into()));
+    assert_eq!(
+        model.inits[1].value,
+        InitValue::Quantity(crate::Quantity::new(0.1, "m/s"))
+    );
+    assert_eq!(
+        model.inits[0].description.as_deref(),
+        Some("half the supply pressure")
+    );
+    assert_eq!(
+        model.init("Xm").map(|i| i.value.to_string()),
+        Some("10 mm".into())
+    );
+    // The spans point at the name and the value, for the diagnostics of later stages.
+    let at = |span| {
+        model
+            .source
+            .locate(span)
+            .map(|l| (l.line, l.column, l.width))
+    };
+    let pa = model.init("Pa").unwrap();
+    let line = model.source.locate(pa.name_span).unwrap().line;
+    assert_eq!(at(pa.name_span), Some((line, 6, 2)));
+    assert_eq!(at(pa.value_span), Some((line, 15, 4)));
+
+    let graph = model.to_bond_graph().unwrap_or_else(|e| panic!("{e}"));
+    let inits = graph.initial_values();
+    let names: Vec<&str> = inits.keys().map(String::as_str).collect();
+    assert_eq!(names, ["Pa", "Qs", "Xm", "Xm_dot"]);
+    assert_eq!(graph.exprs.display(inits["Pa"].value).to_string(), "Ps/2");
+    assert_eq!(inits["Pa"].dimension, None);
+    assert_eq!(graph.exprs.const_value(inits["Xm"].value), Some(0.01));
+    assert_eq!(inits["Xm"].dimension, Some(expr::units::Dimension::LENGTH));
+    assert_eq!(
+        inits["Xm_dot"].dimension,
+        Some(expr::units::Dimension::VELOCITY)
+    );
+    // A plain number is in SI units of the state: no dimension to check against.
+    assert_eq!(inits["Qs"].dimension, None);
+
+    let json = model.to_json();
+    assert!(
+        json.contains(
+            "\"inits\": [\n    {\n      \"name\": \"Pa\",\n      \"value\": \"Ps/2\",\n      \"description\": \"half the supply pressure\"\n    },\n    {\n      \"name\": \"Xm_dot\",\n      \"value\": \"0.1 m/s\"\n    },"
+        ),
+        "{json}"
+    );
+    let back = Model::from_json("m.json", &json).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(back, model);
+    assert_eq!(back.to_json(), json);
+    let from_json = back.to_bond_graph().unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        serde_json::to_string(&from_json).unwrap(),
+        serde_json::to_string(&graph).unwrap()
+    );
+    // A JSON init takes exactly the text statement's keys.
+    let err = Model::from_json(
+        "m.json",
+        r#"{"inits": [{"name": "Pa", "value": "1 MPa", "unit": "Pa"}]}"#,
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("unknown field `unit`"), "{err}");
+}
+
+/// The states of nonlinear C and I laws are `q_<C>` and `p_<I>`, and take an `init` too.
+#[test]
+fn inits_of_nonlinear_storage_states() {
+    let graph = build(
+        "\
+param k = 1 kN/m
+param J = 2 kg*m^2
+Se S effort = 1
+C Ck Fk = k*q
+I Iw v = p/J
+bond S -> 1:J1 [_ / v] -> Ck [Fk / _]
+bond J1 -> Iw [Fw / _]
+init q_Ck = 5 mm
+init p_Iw = 0.5*J
+",
+    );
+    let inits = graph.initial_values();
+    assert_eq!(graph.exprs.const_value(inits["q_Ck"].value), Some(0.005));
+    assert_eq!(
+        graph.exprs.display(inits["p_Iw"].value).to_string(),
+        "0.5*J"
+    );
+    let err = check(
+        "\
+param k = 1 kN/m
+Se S effort = 1
+C Ck Fk = k*q
+bond S -> Ck [Fk / v]
+init q_Cx = 5 mm
+",
+    );
+    assert!(
+        err.starts_with("m.hbm:5:6: error: unknown variable `q_Cx` in `init`"),
+        "{err}"
+    );
+    assert!(err.contains("did you mean `q_Ck`?"), "{err}");
+    let err = parse("m.hbm", "init Pa =\ninit = 3\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with(
+            "m.hbm:1:10: error: expected an initial value for `Pa`, such as `7 MPa` or `Ps/2`"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("m.hbm:2:6: error: expected a name after `init`, found `=`"),
+        "{err}"
+    );
 }

@@ -2,9 +2,11 @@
 //!
 //! The order matters only where later steps read earlier ones: tables (laws call them), values
 //! (parameters, derived parameters, inputs), elements, bonds and their variable names, signals,
-//! laws, then the graph's own validation, whose errors are mapped back to declarations.
+//! laws, initial values (their targets include the states of nonlinear laws), then the graph's
+//! own validation, whose errors are mapped back to declarations.
 
 mod bonds;
+mod inits;
 mod laws;
 mod validate;
 mod values;
@@ -100,6 +102,7 @@ pub(crate) fn build(model: &Model) -> Result<BondGraph, Diagnostics> {
     b.bonds();
     b.signals();
     b.laws();
+    b.initial_values();
     if b.sink.is_empty() {
         b.validate();
     }

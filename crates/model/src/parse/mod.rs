@@ -11,7 +11,8 @@ use crate::suggest::did_you_mean;
 use std::collections::BTreeMap;
 
 /// The statement keywords, in the order the format documents them.
-pub(crate) const KEYWORDS: [&str; 6] = ["title", "param", "input", "table", "bond", "signal"];
+pub(crate) const KEYWORDS: [&str; 7] =
+    ["title", "param", "input", "table", "bond", "signal", "init"];
 
 /// A syntax error that ends the statement it is in.
 pub(crate) struct Syntax {
@@ -96,7 +97,7 @@ impl Parser<'_> {
         let Some((word, span)) = cursor.word() else {
             return Err(expected(
                 cursor,
-                "a statement (title, param, input, table, bond, signal) or an element kind",
+                "a statement (title, param, input, table, bond, signal, init) or an element kind",
             ));
         };
         let description = line.comment.clone();
@@ -107,6 +108,7 @@ impl Parser<'_> {
             "table" => self.table(cursor, description),
             "bond" => self.bond(cursor),
             "signal" => self.signal(cursor),
+            "init" => self.init(cursor, description),
             _ if graph::ElementKind::from_symbol(&word).is_some() => {
                 self.element(cursor, word, span, description)
             }

@@ -3,7 +3,8 @@
 use super::{PResult, Parser, Syntax, expected};
 use crate::diagnostic::Decorate;
 use crate::document::{
-    DerivedDecl, InputDecl, InputFunction, ParamDecl, Point, Quantity, TableDecl,
+    DerivedDecl, InitDecl, InitValue, InputDecl, InputFunction, ParamDecl, Point, Quantity,
+    TableDecl,
 };
 use crate::lexer::Cursor;
 use crate::span::Span;
@@ -16,7 +17,7 @@ const INPUT_FUNCTIONS: [(&str, &[&str], &[&str]); 3] = [
     ("sine", &["amplitude", "frequency"], &["phase", "offset"]),
 ];
 
-/// `NAME =` at the start of a `param`, `input` or `table` statement.
+/// `NAME =` at the start of a `param`, `input`, `table` or `init` statement.
 fn name_and_equals(cursor: &mut Cursor<'_>, statement: &str) -> PResult<(String, Span)> {
     let Some(name) = cursor.ident() else {
         return Err(expected(cursor, &format!("a name after `{statement}`")));
@@ -72,6 +73,45 @@ impl Parser<'_> {
             description,
             name_span,
             expr_span,
+        });
+        Ok(())
+    }
+
+    /// `init NAME = VALUE`: a quantity, as for `param`, or else expression text.
+    pub(super) fn init(
+        &mut self,
+        cursor: &mut Cursor<'_>,
+        description: Option<String>,
+    ) -> PResult<()> {
+        let (name, name_span) = name_and_equals(cursor, "init")?;
+        let start = cursor.pos();
+        if let Some(quantity) = cursor.quantity() {
+            cursor.skip_ws();
+            if cursor.at_end() {
+                self.model.inits.push(InitDecl {
+                    name,
+                    value_span: quantity.span,
+                    value: InitValue::Quantity(quantity),
+                    description,
+                    name_span,
+                });
+                return Ok(());
+            }
+        }
+        cursor.reset(start);
+        let (expr, value_span) = cursor.rest();
+        if expr.is_empty() {
+            return Err(Syntax::new(
+                value_span,
+                format!("expected an initial value for `{name}`, such as `7 MPa` or `Ps/2`"),
+            ));
+        }
+        self.model.inits.push(InitDecl {
+            name,
+            value: InitValue::Expression(expr.to_string()),
+            description,
+            name_span,
+            value_span,
         });
         Ok(())
     }
