@@ -492,6 +492,8 @@ impl<'g> Writer<'g> {
                 })
                 .collect(),
             graph_power_variables: graph.distinct_power_variables(),
+            // The graph's pool is the prefix of this one, so the values' ids stay valid.
+            initial_values: graph.initial_values().values().cloned().collect(),
         })
     }
 }

@@ -58,10 +58,14 @@ pub struct StateEntry {
     pub kind: StateKind,
     /// The element it belongs to.
     pub element: String,
-    /// Its initial value (SI).
-    pub initial: f64,
+    /// Its initial value as expression text over the parameters, the derived parameters and
+    /// numbers (SI): `"0"`, `"7000000"`, `"Ps/2"`.
+    pub initial: String,
     /// `dx/dt` as expression text.
     pub derivative: String,
+    /// Its SI unit (`Pa`, `m·s^-1`), where the model's units tell it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub si_unit: Option<String>,
 }
 
 /// A name and an expression text.
@@ -95,6 +99,9 @@ pub struct OutputEntry {
     pub kind: VariableKind,
     /// Its value as expression text.
     pub value: String,
+    /// Its SI unit (`Pa`, `m^3·s^-1`), where the model's units tell it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub si_unit: Option<String>,
 }
 
 /// One structurally non-zero Jacobian entry `∂(d state/dt)/∂(with_respect_to)`.
@@ -156,8 +163,9 @@ impl StateModel {
                     name: s.name.clone(),
                     kind: s.kind,
                     element: s.element.clone(),
-                    initial: s.initial,
+                    initial: text(pool, s.initial),
                     derivative: text(pool, rhs),
+                    si_unit: s.dimension.map(|d| d.to_string()),
                 })
                 .collect(),
             inputs: self
@@ -187,6 +195,7 @@ impl StateModel {
                     name: o.name.clone(),
                     kind: o.kind,
                     value: text(pool, o.value),
+                    si_unit: o.dimension.map(|d| d.to_string()),
                 })
                 .collect(),
             jacobian: entries(pool, &self.jacobian)

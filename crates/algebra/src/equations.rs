@@ -92,8 +92,8 @@ pub struct Definition {
 ///
 /// There is one equation per distinct power variable, its object chosen by causality, written
 /// in the book's order (sources, I, C, R, TF/GY effort then flow, junctions), followed by
-/// auxiliary integrals. Parameters, inputs and the derived-parameter prelude travel with it so
-/// [`crate::reduce`] needs nothing else.
+/// auxiliary integrals. Parameters, inputs, the derived-parameter prelude and the initial
+/// values travel with it so [`crate::reduce`] needs nothing else.
 ///
 /// **Convention.** Effort is directed at the causal stroke: the element at the stroke end
 /// receives the effort and returns the flow.
@@ -117,6 +117,11 @@ pub struct EquationSet {
     /// The SI dimension of each input, by name.
     #[serde(default)]
     pub input_dimensions: std::collections::BTreeMap<String, expr::units::Dimension>,
+    /// The bond graph's initial values of states ([`graph::BondGraph::initial_values`]), by
+    /// name, their expressions in [`EquationSet::pool`]. Which names are states, and whether
+    /// each value has its state's dimension, [`crate::reduce`] checks.
+    #[serde(default)]
+    pub initial_values: Vec<graph::InitialValue>,
 }
 
 /// The result of the count check of §5.5.5 step 6.

@@ -143,6 +143,59 @@ pub enum AlgebraError {
         /// The name given.
         name: String,
     },
+    /// An initial value (an `init` of the model, or [`crate::ReduceConfig::initial`]) names
+    /// something that is not a state.
+    #[error("{}", not_a_state(name, what.as_deref(), states))]
+    InitialValueNotAState {
+        /// The name given.
+        name: String,
+        /// What the name is instead, when it is a variable or parameter of the model (`a flow
+        /// set by Rv`, `a parameter`).
+        what: Option<String>,
+        /// The states of the model, in order.
+        states: Vec<String>,
+    },
+    /// Two initial values name one state (under two of its names).
+    #[error("`{first}` and `{second}` both give the initial value of the state `{state}`")]
+    InitialValueTwice {
+        /// The state.
+        state: String,
+        /// The name of the first initial value.
+        first: String,
+        /// The name of the second.
+        second: String,
+    },
+    /// An initial value whose dimension is not its state's.
+    #[error("the initial value of `{name}` is in {found}, but `{state}` is in {expected}")]
+    InitialValueDimension {
+        /// The name the initial value was given under.
+        name: String,
+        /// The state.
+        state: String,
+        /// The state's dimension.
+        expected: expr::units::Dimension,
+        /// The initial value's dimension.
+        found: expr::units::Dimension,
+    },
+    /// An initial value that adds or compares quantities of different dimensions.
+    #[error("the initial value of `{name}` mixes dimensions: {reason}")]
+    InitialValueInconsistent {
+        /// The name the initial value was given under.
+        name: String,
+        /// The first disagreement found.
+        reason: String,
+    },
+    /// An initial value that reads something other than parameters, derived parameters and
+    /// numbers: it is computed before the simulation, from the parameters only.
+    #[error(
+        "the initial value of `{name}` reads `{reads}`, which is not a parameter (initial values are computed from parameters and numbers only)"
+    )]
+    InitialValueReads {
+        /// The name the initial value was given under.
+        name: String,
+        /// The name it reads.
+        reads: String,
+    },
     /// A linear algebraic loop whose equations are structurally singular.
     #[error("the algebraic loop in {variables} is singular (its equations do not determine them)")]
     SingularLoop {
@@ -173,4 +226,36 @@ pub enum AlgebraError {
         /// The variable to be differentiated.
         variable: String,
     },
+}
+
+impl AlgebraError {
+    /// The name of the initial value an error is about (the `init` of the model file it
+    /// concerns), for callers that can point at its line; `None` for every other error.
+    pub fn initial_value_name(&self) -> Option<&str> {
+        match self {
+            AlgebraError::InitialValueNotAState { name, .. }
+            | AlgebraError::InitialValueDimension { name, .. }
+            | AlgebraError::InitialValueInconsistent { name, .. }
+            | AlgebraError::InitialValueReads { name, .. } => Some(name),
+            AlgebraError::InitialValueTwice { second, .. } => Some(second),
+            _ => None,
+        }
+    }
+}
+
+/// "`Qs` is a flow set by Rv, not a state; the states are Pa, Xm_dot".
+fn not_a_state(name: &str, what: Option<&str>, states: &[String]) -> String {
+    let states = match states {
+        [] => "the model has no states".to_string(),
+        _ if states.len() > 12 => format!(
+            "the states are {}, … ({} more)",
+            states[..12].join(", "),
+            states.len() - 12
+        ),
+        _ => format!("the states are {}", states.join(", ")),
+    };
+    match what {
+        Some(what) => format!("`{name}` is {what}, not a state; {states}"),
+        None => format!("`{name}` is not a variable of the model, so it is not a state; {states}"),
+    }
 }

@@ -74,11 +74,16 @@ impl Fixture {
     }
 
     pub(crate) fn param(&mut self, name: &str, value: f64) -> &mut Self {
+        self.param_in(name, value, Dimension::DIMENSIONLESS)
+    }
+
+    /// A parameter of a dimension.
+    pub(crate) fn param_in(&mut self, name: &str, value: f64, dimension: Dimension) -> &mut Self {
         self.graph
             .add_parameter(Parameter {
                 name: name.to_string(),
                 value,
-                dimension: Dimension::DIMENSIONLESS,
+                dimension,
                 unit: String::new(),
                 description: None,
             })
@@ -99,12 +104,36 @@ impl Fixture {
     }
 
     pub(crate) fn input(&mut self, name: &str, text: &str) -> &mut Self {
+        self.input_in(name, text, Dimension::DIMENSIONLESS)
+    }
+
+    /// An input of a dimension.
+    pub(crate) fn input_in(&mut self, name: &str, text: &str, dimension: Dimension) -> &mut Self {
         let value = self.graph.exprs.parse(text).unwrap();
         self.graph
             .add_input(Input {
                 name: name.to_string(),
                 value,
-                dimension: Dimension::DIMENSIONLESS,
+                dimension,
+                description: None,
+            })
+            .unwrap();
+        self
+    }
+
+    /// The initial value `text` of `name`, written with `dimension` when given (a quantity).
+    pub(crate) fn init(
+        &mut self,
+        name: &str,
+        text: &str,
+        dimension: Option<Dimension>,
+    ) -> &mut Self {
+        let value = self.graph.exprs.parse(text).unwrap();
+        self.graph
+            .add_initial_value(graph::InitialValue {
+                name: name.to_string(),
+                value,
+                dimension,
                 description: None,
             })
             .unwrap();
@@ -227,14 +256,41 @@ pub(crate) fn cylinder_load() -> Fixture {
 /// §7.5, Fig. 5.12d: the valve-controlled cylinder with inertia load (the book's "more
 /// complete system"); the element order follows the book's printed equation order.
 pub(crate) fn valve_cylinder_load() -> Fixture {
+    valve_cylinder_load_in(|_| Dimension::DIMENSIONLESS)
+}
+
+/// [`valve_cylinder_load`] with the SI dimensions of the book's quantities.
+pub(crate) fn valve_cylinder_load_si() -> Fixture {
+    valve_cylinder_load_in(|name| {
+        let pressure = Dimension::PRESSURE;
+        match name {
+            "SP" | "B" => pressure,
+            // Qs = K·xv·√ΔP: m³/s per m per √Pa.
+            "K" => Dimension::AREA / Dimension::TIME / pressure.checked_pow(0.5).unwrap(),
+            "V0" => Dimension::VOLUME,
+            "A" => Dimension::AREA,
+            "Im" => Dimension::MASS,
+            "Kf" => Dimension::FORCE / Dimension::VELOCITY,
+            _ => Dimension::LENGTH, // the spool opening xv
+        }
+    })
+}
+
+fn valve_cylinder_load_in(dimension: fn(&str) -> Dimension) -> Fixture {
     let mut f = Fixture::new();
-    f.param("SP", 14e6)
-        .param("K", 2.2e-5)
-        .param("V0", 2.5e-4)
-        .param("B", 1.4e9);
-    f.param("A", 1.13e-3).param("Im", 141.0).param("Kf", 1570.0);
+    for (name, value) in [
+        ("SP", 14e6),
+        ("K", 2.2e-5),
+        ("V0", 2.5e-4),
+        ("B", 1.4e9),
+        ("A", 1.13e-3),
+        ("Im", 141.0),
+        ("Kf", 1570.0),
+    ] {
+        f.param_in(name, value, dimension(name));
+    }
     f.derived("Ca", "V0/B")
-        .input("xv", "ramp(t, 0, 0.05, 0, 0.002)");
+        .input_in("xv", "ramp(t, 0, 0.05, 0, 0.002)", dimension("xv"));
     f.law("SP", EffortSource, Law::Source, "SP")
         .law("Im", Inertia, Law::Inertance, "Im")
         .law("Ca", Capacitor, Law::Capacitance, "Ca")

@@ -49,10 +49,12 @@
 //!
 //! # What goes in, what comes out
 //! - [`derive()`] takes a [`graph::BondGraph`] (elements with their laws, bonds with their
-//!   variable names, signals, parameters, derived parameters, inputs) and its
+//!   variable names, signals, parameters, derived parameters, inputs, initial values) and its
 //!   [`causality::CausalGraph`], and gives an [`EquationSet`]: the variables, the equations in
-//!   the book's order, the parameters, inputs and derived-parameter prelude, in an owned pool.
-//! - [`reduce`] takes the [`EquationSet`] and gives a [`StateModel`]: states, inputs,
+//!   the book's order, the parameters, inputs, derived-parameter prelude and initial values,
+//!   in an owned pool.
+//! - [`reduce`] takes the [`EquationSet`] and gives a [`StateModel`]: states (with their
+//!   initial values as expressions of the parameters, and their dimensions), inputs,
 //!   parameters, the prelude in dependency order, every variable as an output, `dx/dt`, the
 //!   sparse Jacobian `∂f/∂x`, implicit blocks for nonlinear loops, and the report lines.
 //!
@@ -112,6 +114,7 @@ mod elements;
 mod equations;
 mod error;
 mod events;
+mod initial;
 mod jacobian;
 mod latex;
 mod loops;

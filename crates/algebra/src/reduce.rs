@@ -23,12 +23,13 @@ use crate::variables::VariableKind;
 use expr::{ExprId, ExprPool};
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 
-/// Reduce an equation set to a state model with default options (all initial values 0).
+/// Reduce an equation set to a state model with default options: the initial values are the
+/// model's own ([`EquationSet::initial_values`]), 0 for the other states.
 pub fn reduce(set: &EquationSet) -> Result<StateModel, AlgebraError> {
     reduce_with(set, &ReduceConfig::default())
 }
 
-/// [`reduce`] with initial values and Newton starting points.
+/// [`reduce`] with initial values that override the model's, and Newton starting points.
 pub fn reduce_with(set: &EquationSet, config: &ReduceConfig) -> Result<StateModel, AlgebraError> {
     let mut reducer = Reducer::new(set, config)?;
     reducer.resolve_algebraic()?;
@@ -403,6 +404,8 @@ impl<'s> Reducer<'s> {
         if !self.derivative_values.is_empty() {
             values = self.pool.substitute_all(&values, &self.derivative_values);
         }
+        let dimensions = self.set.dimensions();
+        let dimension = |name: &str| dimensions.get(name).copied();
         let n = self.rhs.len();
         let mut roots = std::mem::take(&mut self.rhs);
         roots.extend(values);
@@ -424,9 +427,10 @@ impl<'s> Reducer<'s> {
                 name: v.name.clone(),
                 kind: v.kind,
                 value: *value,
+                dimension: dimension(&v.name),
             })
             .collect();
-        let states = self.states()?;
+        let states = self.states(&dimensions)?;
         let mut event_roots: Vec<ExprId> = rhs.to_vec();
         event_roots.extend(
             self.implicit
@@ -461,25 +465,29 @@ impl<'s> Reducer<'s> {
         })
     }
 
-    /// The states with their initial values.
-    fn states(&self) -> Result<Vec<State>, AlgebraError> {
-        if let Some(name) = self
-            .config
-            .initial
-            .keys()
-            .find(|n| !self.state_names.contains(n))
-        {
-            return Err(AlgebraError::UnknownState { name: name.clone() });
-        }
+    /// The states with their initial values and dimensions.
+    fn states(
+        &mut self,
+        dimensions: &BTreeMap<String, expr::units::Dimension>,
+    ) -> Result<Vec<State>, AlgebraError> {
+        let initial = crate::initial::initial_values(
+            self.set,
+            &mut self.pool,
+            &self.state_names,
+            self.config,
+            dimensions,
+        )?;
         Ok(self
             .state_equations
             .iter()
             .zip(&self.state_names)
-            .map(|(&i, name)| State {
+            .zip(initial)
+            .map(|((&i, name), initial)| State {
                 name: name.clone(),
                 kind: self.state_kind(i),
                 element: self.set.equations[i].element.clone(),
-                initial: self.config.initial.get(name).copied().unwrap_or(0.0),
+                initial,
+                dimension: dimensions.get(name).copied(),
             })
             .collect())
     }

@@ -3,6 +3,7 @@
 use crate::equations::{Definition, ParameterValue};
 use crate::error::AlgebraError;
 use crate::variables::VariableKind;
+use expr::units::Dimension;
 use expr::{ExprId, ExprPool};
 use serde::{Deserialize, Serialize};
 
@@ -33,7 +34,7 @@ pub enum StateKind {
 }
 
 /// One state of the model.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct State {
     /// The variable's name (`Pa`, `Xm_dot`, `Xm`).
     pub name: String,
@@ -42,8 +43,15 @@ pub struct State {
     /// The element it belongs to (for an auxiliary integral: the element setting the
     /// integrated variable).
     pub element: String,
-    /// The initial value (0 unless overridden in [`ReduceConfig::initial`]).
-    pub initial: f64,
+    /// The initial value, an expression in [`StateModel::pool`] over the user parameters,
+    /// the derived-parameter ([`StateModel::prelude`]) names and numbers (SI): the model's
+    /// `init` of the state ([`graph::InitialValue`]), or the number of
+    /// [`ReduceConfig::initial`], which overrides it, or the constant 0.
+    pub initial: ExprId,
+    /// The state's SI dimension, where the model's units tell it
+    /// ([`crate::EquationSet::dimensions`]).
+    #[serde(default)]
+    pub dimension: Option<Dimension>,
 }
 
 /// One output: a variable of the equation set as an expression of `t`, the states, the inputs
@@ -56,6 +64,10 @@ pub struct Output {
     pub kind: VariableKind,
     /// Its value.
     pub value: ExprId,
+    /// Its SI dimension, where the model's units tell it
+    /// ([`crate::EquationSet::dimensions`]).
+    #[serde(default)]
+    pub dimension: Option<Dimension>,
 }
 
 /// A sparse matrix of expressions: the structurally non-zero entries, row-major.
@@ -138,7 +150,8 @@ pub struct SwitchingFunction {
 /// Options of [`crate::reduce_with`].
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReduceConfig {
-    /// Initial values by state name (the rest start at 0).
+    /// Initial values by state name, in SI units: they override the model's own (its `init`
+    /// lines, [`graph::InitialValue`]); the states given neither start at 0.
     pub initial: std::collections::BTreeMap<String, f64>,
     /// Newton starting points by implicit-block unknown (the rest start at 0).
     pub guesses: std::collections::BTreeMap<String, f64>,
@@ -199,16 +212,14 @@ impl StateModel {
         self.outputs.iter().find(|o| o.name == name)
     }
 
-    /// Set the initial value of state `name`.
+    /// Set the initial value of state `name` to a number (SI).
     pub fn set_initial(&mut self, name: &str, value: f64) -> Result<(), AlgebraError> {
-        let state = self
-            .states
-            .iter_mut()
-            .find(|s| s.name == name)
+        let index = self
+            .state_index(name)
             .ok_or_else(|| AlgebraError::UnknownState {
                 name: name.to_string(),
             })?;
-        state.initial = value;
+        self.states[index].initial = self.pool.num(value);
         Ok(())
     }
 
@@ -218,13 +229,18 @@ impl StateModel {
     }
 }
 
-/// `dx/dt` of each state, one per line (`d(Pa)/dt = …`), then the implicit blocks and the
-/// report lines.
+/// `dx/dt` of each state, one per line (`dPa/dt = …`), the initial values that are not 0
+/// (`Pa(0) = Ps/2`), then the implicit blocks and the report lines.
 impl std::fmt::Display for StateModel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let pool: &ExprPool = &self.pool;
         for (state, rhs) in self.states.iter().zip(&self.rhs) {
             writeln!(f, "d{}/dt = {}", state.name, pool.display(*rhs))?;
+        }
+        for state in &self.states {
+            if pool.const_value(state.initial) != Some(0.0) {
+                writeln!(f, "{}(0) = {}", state.name, pool.display(state.initial))?;
+            }
         }
         for (i, block) in self.implicit.iter().enumerate() {
             writeln!(

@@ -539,14 +539,17 @@ fn initial_values_default_to_zero_and_can_be_overridden() {
         ..Default::default()
     };
     let m = crate::reduce_with(&set, &config).unwrap();
-    assert_eq!(m.states[0].initial, 0.0);
-    assert_eq!(m.states[1].initial, 5e6);
+    assert_eq!(m.pool.const_value(m.states[0].initial), Some(0.0));
+    assert_eq!(m.pool.const_value(m.states[1].initial), Some(5e6));
     let config = crate::ReduceConfig {
         initial: [("Px".to_string(), 1.0)].into(),
         ..Default::default()
     };
     let err = crate::reduce_with(&set, &config).unwrap_err();
-    assert_eq!(err.to_string(), "no state `Px` to give an initial value");
+    assert_eq!(
+        err.to_string(),
+        "`Px` is not a variable of the model, so it is not a state; the states are Xm_dot, Pa"
+    );
 }
 
 /// The printed state models: the book's Fig. 5.12d (its seed test equations), the motor of
