@@ -232,7 +232,10 @@ fn full_simulation(c: &mut Criterion) {
     };
     let grid = solve::uniform_grid(0.0, 0.5, 501);
     let config = solve::Config::with_tolerances(1e-6, 1e-9);
-    let x0 = jit.initial_state();
+    let mut x0 = vec![0.0; jit.n_states()];
+    jit.initial_state(&p, &mut x0, &mut jit.workspace())
+        .expect("lengths match");
+    let x0 = x0.as_slice();
     let mut group = c.benchmark_group("full_simulation");
     group.warm_up_time(Duration::from_secs(1));
     group.measurement_time(Duration::from_secs(3));

@@ -106,8 +106,15 @@ pub enum DeriveError {
 }
 
 /// [`check_source`], then derive the book's equation set and reduce it to the state model.
+///
+/// A problem with an `init` line that only the equations can tell (a name that is not a state,
+/// a value of the wrong dimension) is reported as a model diagnostic at that line
+/// ([`LoadError::Model`]), like the problems the model builder finds.
 pub fn derive_source(path: &str, text: &str) -> Result<Derived, DeriveError> {
-    let checked = check_source(path, text)?;
+    let model = model::parse_source(path, text).map_err(LoadError::Model)?;
+    let graph = model.to_bond_graph().map_err(LoadError::Model)?;
+    let causal = causality::assign(&graph);
+    let checked = Checked { graph, causal };
     if !checked.causal.is_valid() {
         return Err(DeriveError::Conflicts {
             path: path.to_string(),
@@ -118,7 +125,28 @@ pub fn derive_source(path: &str, text: &str) -> Result<Derived, DeriveError> {
         source,
     };
     let equations = algebra::derive(&checked.graph, &checked.causal).map_err(algebra_error)?;
-    let state = algebra::reduce(&equations).map_err(algebra_error)?;
+    let state = algebra::reduce(&equations).map_err(|error| {
+        let Some(decl) = error.initial_value_name().and_then(|name| model.init(name)) else {
+            return algebra_error(error);
+        };
+        use algebra::AlgebraError as E;
+        let (span, help) = match &error {
+            E::InitialValueDimension { expected, .. } => (
+                decl.value_span,
+                format!("write the value in a unit of {expected}, or as an expression of parameters in {expected}"),
+            ),
+            E::InitialValueInconsistent { .. } | E::InitialValueReads { .. } => (
+                decl.value_span,
+                "an initial value is an expression of parameters with one dimension, the state's".to_string(),
+            ),
+            _ => (
+                decl.name_span,
+                "give initial values to states only; the other variables follow from them".to_string(),
+            ),
+        };
+        let diagnostic = model::Diagnostic::new(&model.source, span, error.to_string()).with_help(help);
+        DeriveError::Load(LoadError::Model(model::Diagnostics(vec![diagnostic])))
+    })?;
     Ok(Derived {
         checked,
         equations,

@@ -250,14 +250,10 @@ pub fn simulate(derived: &Derived, config: &SimulationConfig) -> Result<Simulati
         calls: std::cell::Cell::new(0),
         fuse_after: config.fuse_after,
     };
+    let mut x0 = vec![0.0; model.n_states()];
+    model.initial_state(&rhs.parameters, &mut x0, &mut rhs.workspace.borrow_mut())?;
     let grid = solve::uniform_grid(0.0, config.t_end, config.points);
-    let trajectory = solve::solve(
-        &rhs,
-        model.initial_state(),
-        &grid,
-        config.solver,
-        &config.solve,
-    )?;
+    let trajectory = solve::solve(&rhs, &x0, &grid, config.solver, &config.solve)?;
     let units = derived.equations.dimensions();
     let columns = model
         .output_names()

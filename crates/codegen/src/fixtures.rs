@@ -74,6 +74,7 @@ pub(crate) fn state_model(spec: &Spec<'_>) -> StateModel {
             name: d.name,
             kind: VariableKind::Effort,
             value: d.value,
+            dimension: None,
         })
         .collect();
     let jac = jacobian(&mut pool, &rhs, &state_names);
@@ -98,18 +99,20 @@ pub(crate) fn state_model(spec: &Spec<'_>) -> StateModel {
             }
         })
         .collect();
+    let states = spec
+        .states
+        .iter()
+        .map(|(name, _, initial)| State {
+            name: name.to_string(),
+            kind: StateKind::CapacitorEffort,
+            element: name.to_string(),
+            initial: pool.num(*initial),
+            dimension: None,
+        })
+        .collect();
     StateModel {
         pool,
-        states: spec
-            .states
-            .iter()
-            .map(|(name, _, initial)| State {
-                name: name.to_string(),
-                kind: StateKind::CapacitorEffort,
-                element: name.to_string(),
-                initial: *initial,
-            })
-            .collect(),
+        states,
         inputs,
         parameters: spec
             .parameters

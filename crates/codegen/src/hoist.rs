@@ -37,6 +37,9 @@ pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
         roots.extend(&block.state_jacobian.values);
     }
     roots.extend(model.events.iter().map(|e| e.value));
+    // Initial values read parameters only, so nothing in them is hoisted; they are roots so
+    // that their ids are carried over like every other expression's.
+    roots.extend(model.states.iter().map(|s| s.initial));
 
     // First, read-only: which nodes are free of time, states, inputs and unknowns, and whether
     // any division waits on a varying numerator for an invariant denominator. Only then is the
@@ -147,6 +150,9 @@ pub(crate) fn reciprocals(model: &StateModel) -> Option<StateModel> {
     }
     for e in &mut out.events {
         e.value = map(&e.value);
+    }
+    for s in &mut out.states {
+        s.initial = map(&s.initial);
     }
     Some(out)
 }

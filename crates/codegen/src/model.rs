@@ -56,7 +56,8 @@ impl ModelConfig {
 /// ```
 /// use codegen::{CompiledModel, ModelConfig};
 /// # use algebra::{Definition, ParameterValue, SparseMatrix, State, StateKind, StateModel};
-/// // A first-order lag dx/dt = (u - x)/tau, u = step(t, 1, 0, 5), tau = R*C derived.
+/// // A first-order lag dx/dt = (u - x)/tau from x(0) = C/2, u = step(t, 1, 0, 5), tau = R*C
+/// // derived.
 /// # let mut pool = expr::ExprPool::new();
 /// # let rhs = pool.parse("(u - x)/tau").unwrap();
 /// # let d_rhs = pool.parse("-1/tau").unwrap();
@@ -65,8 +66,9 @@ impl ModelConfig {
 /// # let parameter = |name: &str, value| ParameterValue {
 /// #     name: name.into(), value, unit: String::new(), dimension: expr::units::Dimension::DIMENSIONLESS,
 /// # };
+/// # let x0 = pool.parse("C/2").unwrap();
 /// # let model = StateModel {
-/// #     states: vec![State { name: "x".into(), kind: StateKind::CapacitorEffort, element: "C".into(), initial: 0.0 }],
+/// #     states: vec![State { name: "x".into(), kind: StateKind::CapacitorEffort, element: "C".into(), initial: x0, dimension: None }],
 /// #     inputs: vec![Definition { name: "u".into(), value: u }],
 /// #     parameters: vec![parameter("R", 2.0), parameter("C", 0.5)],
 /// #     prelude: vec![Definition { name: "tau".into(), value: tau }],
@@ -92,6 +94,10 @@ impl ModelConfig {
 /// compiled.rhs(1.5, &[1.0], &p, &mut dxdt, &mut ws)?;
 /// compiled.jacobian(1.5, &[1.0], &p, &mut jac, &mut ws)?;
 /// assert_eq!((dxdt, jac), ([4.0], [-1.0]));
+/// // The initial state x(0) = C/2, from the parameters.
+/// let mut x0 = [0.0];
+/// compiled.initial_state(&p, &mut x0, &mut ws)?;
+/// assert_eq!(x0, [0.25]);
 /// # Ok::<(), codegen::CodegenError>(())
 /// ```
 #[derive(Debug)]
@@ -99,7 +105,6 @@ pub struct CompiledModel {
     id: u64,
     program: Program,
     state_names: Vec<String>,
-    initial_state: Vec<f64>,
     parameter_names: Vec<String>,
     default_parameters: Vec<f64>,
     output_names: Vec<String>,
@@ -112,6 +117,8 @@ pub struct CompiledModel {
     event_origins: Vec<String>,
     stop_times: FunctionId,
     stop_time_origins: Vec<String>,
+    /// The states' initial values from `p_all`.
+    initial_state: FunctionId,
     direct_pattern: Vec<(u32, u32)>,
     jacobian_pattern: Vec<(u32, u32)>,
     /// Where each entry of `direct_pattern` sits in `jacobian_pattern`.
@@ -232,6 +239,7 @@ impl CompiledModel {
         let stop_roots: Vec<ExprId> = timed.iter().filter_map(|e| e.at).collect();
         let stop_times = names.stop_times(&mut builder, &stop_roots)?;
         let blocks = names.blocks(&mut builder)?;
+        let initial_state = names.initial_state(&mut builder)?;
         let sensitivity = match sensitivity_roots {
             Some((roots, patterns)) => {
                 let function =
@@ -274,7 +282,6 @@ impl CompiledModel {
             id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             program,
             state_names: model.states.iter().map(|s| s.name.clone()).collect(),
-            initial_state: model.states.iter().map(|s| s.initial).collect(),
             parameter_names: names.parameter_names,
             default_parameters: model.parameters.iter().map(|p| p.value).collect(),
             output_names,
@@ -287,6 +294,7 @@ impl CompiledModel {
             event_origins: state_events.iter().map(|e| e.origin.clone()).collect(),
             stop_times,
             stop_time_origins: timed.iter().map(|e| e.origin.clone()).collect(),
+            initial_state,
             direct_pattern: model.jacobian.pattern.clone(),
             jacobian_pattern,
             direct_in_total,
@@ -340,9 +348,37 @@ impl CompiledModel {
         &self.state_names
     }
 
-    /// The states' initial values.
-    pub fn initial_state(&self) -> &[f64] {
-        &self.initial_state
+    /// The states' initial values `x0` (length [`n_states`](Self::n_states)) for the full
+    /// parameter vector `p_all` (from [`prelude`](Self::prelude)): each state's
+    /// [`initial`](algebra::State::initial) expression, evaluated, so that an initial value
+    /// such as `Ps/2` follows the parameters.
+    pub fn initial_state(
+        &self,
+        p_all: &[f64],
+        x0: &mut [f64],
+        ws: &mut Workspace,
+    ) -> Result<(), CodegenError> {
+        self.check(ws)?;
+        let checks = [
+            ("p_all", self.parameter_names.len(), p_all.len()),
+            ("x0", self.n_states(), x0.len()),
+        ];
+        if let Some(&(argument, expected, found)) = checks.iter().find(|(_, e, f)| e != f) {
+            return Err(CodegenError::LengthMismatch {
+                function: "initial_state".to_string(),
+                argument: argument.to_string(),
+                expected,
+                found,
+            });
+        }
+        let args = Args {
+            t: 0.0,
+            x: &[],
+            p: p_all,
+            z: &[],
+        };
+        self.program
+            .eval(self.initial_state, args, x0, &mut ws.scratch)
     }
 
     /// Number of user parameters (the length of `p_user`).
@@ -903,6 +939,14 @@ impl<'m> Names<'m> {
         let mut layout = Layout::new();
         layout.parameters(&self.parameter_names)?;
         builder.add("stop times", &indexed(roots), &layout)
+    }
+
+    /// The initial state reads the full parameter vector only.
+    fn initial_state(&self, builder: &mut ProgramBuilder<'_>) -> Result<FunctionId, CodegenError> {
+        let roots: Vec<ExprId> = self.model.states.iter().map(|s| s.initial).collect();
+        let mut layout = Layout::new();
+        layout.parameters(&self.parameter_names)?;
+        builder.add("initial state", &indexed(&roots), &layout)
     }
 
     fn blocks(&self, builder: &mut ProgramBuilder<'_>) -> Result<Vec<Block>, CodegenError> {

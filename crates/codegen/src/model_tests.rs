@@ -147,6 +147,69 @@ fn parameters_are_run_time_data() {
     }
 }
 
+/// `Pa(0) = Ps/2` and `x(0) = V0/(B*Ca)` (a division by parameters, left alone by hoisting),
+/// on both back ends, with and without hoisting, for two supply pressures.
+#[test]
+fn initial_state_follows_the_parameters() {
+    let mut model = fixtures::valve_cylinder();
+    let pa0 = model.pool.parse("Ps/2").expect("parses");
+    let x0 = model.pool.parse("V0/(B*Ca)").expect("parses");
+    model.states[0].initial = pa0;
+    model.states[2].initial = x0;
+    let mut results = Vec::new();
+    for backend in BACKENDS {
+        for keep_divisions in [true, false] {
+            let config = ModelConfig {
+                keep_divisions,
+                ..ModelConfig::with_backend(backend)
+            };
+            let m = CompiledModel::new(&model, &config).expect("the fixture compiles");
+            let mut ws = m.workspace();
+            let mut p_all = vec![0.0; m.parameter_names().len()];
+            for ps in [14e6, 21e6] {
+                let mut p_user = m.default_parameters().to_vec();
+                p_user[0] = ps;
+                m.prelude(&p_user, &mut p_all, &mut ws)
+                    .expect("lengths match");
+                let mut x = [f64::NAN; 3];
+                m.initial_state(&p_all, &mut x, &mut ws)
+                    .expect("lengths match");
+                assert_eq!(x[..2], [ps / 2.0, 0.0], "{backend:?}");
+                assert!((x[2] - 1.0).abs() < 1e-15, "{backend:?}: {}", x[2]);
+                results.push(x.map(f64::to_bits));
+            }
+        }
+    }
+    // JIT and interpreter, hoisted or not: the same bits.
+    assert!(results.chunks(2).all(|r| r == &results[..2]), "{results:?}");
+    assert_ne!(results[0], results[1]);
+
+    let m = compiled(&model, Backend::Jit);
+    let mut ws = m.workspace();
+    let p_all = parameters(&m, &mut ws);
+    let err = m
+        .initial_state(&p_all, &mut [0.0; 2], &mut ws)
+        .expect_err("x0 is too short");
+    assert_eq!(
+        err,
+        CodegenError::LengthMismatch {
+            function: "initial_state".into(),
+            argument: "x0".into(),
+            expected: 3,
+            found: 2,
+        }
+    );
+    let err = m
+        .initial_state(&p_all[1..], &mut [0.0; 3], &mut ws)
+        .expect_err("p_all is too short");
+    assert!(err.to_string().contains("p_all"), "{err}");
+    let other = compiled(&model, Backend::Jit);
+    let err = other
+        .initial_state(&p_all, &mut [0.0; 3], &mut ws)
+        .expect_err("a workspace of another model");
+    assert_eq!(err, CodegenError::ForeignWorkspace);
+}
+
 #[test]
 fn derived_parameters_read_earlier_ones() {
     let model = fixtures::state_model(&Spec {
@@ -161,7 +224,10 @@ fn derived_parameters_read_earlier_ones() {
         let mut ws = m.workspace();
         let p = parameters(&m, &mut ws);
         assert_eq!(p, [2.0, 3.0, 6.0, 1.0 / 6.0]);
-        assert_eq!(m.initial_state(), [1.0]);
+        let mut x0 = [0.0];
+        m.initial_state(&p, &mut x0, &mut ws)
+            .expect("lengths match");
+        assert_eq!(x0, [1.0]);
         let mut dx = [0.0];
         m.rhs(0.5, &[1.0], &p, &mut dx, &mut ws)
             .expect("lengths match");
