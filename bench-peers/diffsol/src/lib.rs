@@ -60,7 +60,10 @@ impl Setup {
         model
             .prelude(model.default_parameters(), &mut p, &mut ws)
             .expect("prelude");
-        let x0 = model.initial_state().to_vec();
+        let mut x0 = vec![0.0; model.n_states()];
+        model
+            .initial_state(&p, &mut x0, &mut ws)
+            .expect("initial state");
         let grid = solve::uniform_grid(0.0, T_END, POINTS);
         let mut stops = vec![0.0; model.n_stop_times()];
         model
