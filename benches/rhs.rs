@@ -174,8 +174,10 @@ fn full_simulation(c: &mut Criterion) {
     let mut p = vec![0.0; jit.parameter_names().len()];
     jit.prelude(jit.default_parameters(), &mut p, &mut ws)
         .expect("lengths match");
-    let x0 = jit.initial_state().to_vec();
-    let x0 = &x0[..];
+    let mut x0 = vec![0.0; jit.n_states()];
+    jit.initial_state(&p, &mut x0, &mut ws)
+        .expect("lengths match");
+    let x0 = x0.as_slice();
     // The one adapter, fused stages from the first step.
     let rhs = design::CompiledRhs::new(&jit, &p, &mut ws).with_fused_stages_after(Some(0), 0);
     let grid = solve::uniform_grid(0.0, 0.5, 501);
@@ -237,7 +239,9 @@ fn bare_solve(simulator: &design::Simulator, input: &design::RunInput) -> solve:
     let mut p = vec![0.0; jit.parameter_names().len()];
     jit.prelude(jit.default_parameters(), &mut p, &mut ws)
         .expect("lengths match");
-    let x0 = jit.initial_state().to_vec();
+    let mut x0 = vec![0.0; jit.n_states()];
+    jit.initial_state(&p, &mut x0, &mut ws)
+        .expect("lengths match");
     let rhs = design::CompiledRhs::new(jit, &p, &mut ws).with_fused_stages_after(Some(0), 0);
     let grid = solve::uniform_grid(0.0, input.t_end, input.points);
     solve::solve(&rhs, &x0, &grid, input.solver, &input.solve).expect("the simulation runs")

@@ -9,14 +9,5 @@ pub use design::{Column, FUSE_AFTER_CALLS, SimulateError, Simulation, Simulation
 /// To run one model many times, build a [`design::Simulator`] instead: it compiles once.
 pub fn simulate(derived: &Derived, config: &SimulationConfig) -> Result<Simulation, SimulateError> {
     let simulator = design::Simulator::new(&derived.state, &config.simulator_config())?;
-    let mut sim = simulator.run(&config.run_input())?;
-    // TEMPORARY until the state model carries its dimensions.
-    let units = derived.equations.dimensions();
-    for c in &mut sim.columns {
-        c.unit = units
-            .get(&c.name)
-            .map(|d| d.to_string())
-            .unwrap_or_default();
-    }
-    Ok(sim)
+    simulator.run(&config.run_input())
 }

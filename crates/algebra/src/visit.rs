@@ -28,8 +28,7 @@ pub enum MatrixRole {
 /// `implicit[1].residuals[0]`, `events[2].at`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum ExprRole {
-    /// The initial value of state `i`, an expression of the parameters. Not visited yet:
-    /// `State::initial` is still a number; see the comment in the walk.
+    /// The initial value of state `i`, an expression of the parameters.
     StateInitial(usize),
     /// The value of input `i`, an expression of `t`.
     Input(usize),
@@ -105,10 +104,9 @@ macro_rules! walk {
     }};
     ($model:expr, $visit:ident, $iter:ident $(, $mutability:tt)?) => {{
         let model = $model;
-        // When `State::initial` becomes an `ExprId` (an expression of the parameters), it is
-        // visited here, first, by uncommenting this one line (`ExprRole::StateInitial`, its
-        // printed path and its scope in the check exist already):
-        // for (i, s) in model.states.$iter().enumerate() { $visit(ExprRole::StateInitial(i), &$($mutability)? s.initial); }
+        for (i, s) in model.states.$iter().enumerate() {
+            $visit(ExprRole::StateInitial(i), &$($mutability)? s.initial);
+        }
         for (i, d) in model.inputs.$iter().enumerate() {
             $visit(ExprRole::Input(i), &$($mutability)? d.value);
         }
@@ -184,6 +182,8 @@ mod tests {
         assert_eq!(
             roles,
             [
+                "states[0].initial",
+                "states[1].initial",
                 "inputs[0]",
                 "prelude[0]",
                 "outputs[0]",
@@ -220,7 +220,8 @@ mod tests {
             index: 0,
         };
         assert_eq!(ids[&entry], model.implicit[1].state_jacobian.values[0]);
-        assert_eq!(ids.len(), 25, "every role is distinct");
+        assert_eq!(ids[&ExprRole::StateInitial(1)], model.states[1].initial);
+        assert_eq!(ids.len(), 27, "every role is distinct");
     }
 
     #[test]
@@ -241,10 +242,11 @@ mod tests {
             assert_eq!(id, replacement[&role], "{role}");
         }
         let value = |id: ExprId| model.pool.const_value(id).unwrap();
-        assert_eq!(value(model.inputs[0].value), 1000.0);
-        assert_eq!(value(model.implicit[1].state_jacobian.zero), 1021.0);
-        assert_eq!(value(model.events[0].at.unwrap()), 1023.0);
-        assert_eq!(value(model.events[1].value), 1024.0);
+        assert_eq!(value(model.states[0].initial), 1000.0);
+        assert_eq!(value(model.inputs[0].value), 1002.0);
+        assert_eq!(value(model.implicit[1].state_jacobian.zero), 1023.0);
+        assert_eq!(value(model.events[0].at.unwrap()), 1025.0);
+        assert_eq!(value(model.events[1].value), 1026.0);
         // A switching function without a stop time keeps none.
         assert_eq!(model.events[1].at, None);
     }

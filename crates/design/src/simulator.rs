@@ -433,18 +433,37 @@ impl Simulator {
     }
 }
 
-/// The model's own initial state.
+/// The model's own initial state: its `init`s, expressions of the parameters, evaluated with
+/// this run's parameters (0 for a state without one).
 fn model_initial_state(
     model: &CompiledModel,
-    _p_all: &[f64],
+    p_all: &[f64],
     x0: &mut [f64],
-    _workspace: &mut Workspace,
+    workspace: &mut Workspace,
 ) -> Result<(), SimulateError> {
-    x0.copy_from_slice(model.initial_state());
-    Ok(())
+    model
+        .initial_state(p_all, x0, workspace)
+        .map_err(SimulateError::Evaluate)
 }
 
-/// The SI unit of variable `name`, empty when the model's units do not tell it.
-fn unit_of(_model: &StateModel, _name: &str) -> String {
-    String::new()
+/// The SI unit of variable `name` (an output of the model or one of its inputs), empty when
+/// the model's units do not tell it.
+fn unit_of(model: &StateModel, name: &str) -> String {
+    let output = model
+        .outputs
+        .iter()
+        .find(|o| o.name == name)
+        .map(|o| o.dimension);
+    let state = || {
+        model
+            .states
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.dimension)
+    };
+    output
+        .or_else(state)
+        .flatten()
+        .map(|d| d.to_string())
+        .unwrap_or_default()
 }
