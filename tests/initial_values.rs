@@ -173,3 +173,98 @@ fn the_cli_reports_an_init_error_at_its_line_and_exits_one() {
         "{stderr}"
     );
 }
+
+/// Runs `hydrobond simulate` on `text` (written to a temporary model file) with `args`; gives
+/// the exit code, stdout and stderr.
+fn simulate_cli(name: &str, text: &str, args: &[&str]) -> (Option<i32>, String, String) {
+    let dir = std::env::temp_dir().join(format!("hydrobond-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let path = dir.join("m.hbm");
+    std::fs::write(&path, text).expect("the model is written");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hydrobond"))
+        .arg("simulate")
+        .arg(&path)
+        .args(args)
+        .output()
+        .expect("the hydrobond binary runs");
+    std::fs::remove_dir_all(&dir).expect("the temporary directory is removed");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The value of column `name` in the first data row of a CSV.
+fn first_row(csv: &str, name: &str) -> f64 {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let row: Vec<&str> = lines.next().expect("a first row").split(',').collect();
+    let i = header
+        .iter()
+        .position(|h| h.split(' ').next() == Some(name))
+        .expect("the column");
+    row[i].parse().expect("a number")
+}
+
+/// `--init "Pa=7 MPa"` on the shipped example starts the chamber at 7 MPa, and gives exactly
+/// the run an `init Pa = 7 MPa` line of the model gives; an `init` that is an expression of
+/// parameters follows a `--param` override.
+#[test]
+fn simulate_init_on_the_command_line_and_in_the_model_agree() {
+    let example = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/valve_cylinder_load.hbm"
+    ))
+    .expect("the example");
+    let run = ["--t-end", "0.05", "--points", "11"];
+    let (code, cli, err) = simulate_cli(
+        "cli-init",
+        &example,
+        &[&run[..], &["--init", "Pa=7 MPa"]].concat(),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(first_row(&cli, "Pa"), 7e6);
+    let in_model = format!("{example}\ninit Pa = 7 MPa\n");
+    let (code, file, err) = simulate_cli("file-init", &in_model, &run);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(cli, file, "the CSVs are identical");
+    // The command line overrides the model's init.
+    let (_, over, _) = simulate_cli(
+        "over-init",
+        &in_model,
+        &[&run[..], &["--init", "Pa=3 MPa"]].concat(),
+    );
+    assert_eq!(first_row(&over, "Pa"), 3e6);
+
+    let half = valve_cylinder("init Pa = Ps/2\n");
+    let (code, csv, err) = simulate_cli("expr-init", &half, &run);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(first_row(&csv, "Pa"), 7e6);
+    let (code, csv, err) = simulate_cli(
+        "expr-param",
+        &half,
+        &[&run[..], &["--param", "Ps=10 MPa"]].concat(),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(first_row(&csv, "Pa"), 5e6);
+}
+
+/// `--init` errors are usage errors (exit 2) that say what is wrong.
+#[test]
+fn simulate_init_errors_name_the_state() {
+    let text = valve_cylinder("");
+    let run = ["--t-end", "0.05", "--points", "3"];
+    for (init, expected) in [
+        ("Qs=1e-4", "`Qs` is not a state of the model: it is a flow"),
+        ("pa=1", "did you mean `Pa`"),
+        ("Pa=7 m/s", "--init Pa=7 m/s: `Pa` is"),
+        ("Pa", "write NAME=VALUE, e.g. Pa=7 MPa"),
+    ] {
+        let (code, _, err) =
+            simulate_cli("init-error", &text, &[&run[..], &["--init", init]].concat());
+        assert_eq!(code, Some(2), "{init}: {err}");
+        assert!(err.contains(expected), "{init}: {err}");
+        assert!(err.starts_with("hydrobond: "), "{err}");
+    }
+}
