@@ -42,8 +42,10 @@ mod error;
 mod rhs;
 mod simulation;
 mod simulator;
+mod sweep;
 
 pub use error::SimulateError;
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
+pub use sweep::{SweepError, SweepObserver, SweepOptions, SweepOutcome, Unobserved, run_points};

@@ -1,0 +1,141 @@
+//! Running many points of one compiled model in parallel: [`run_points`], with results
+//! delivered in point order whatever the number of threads, chunk by chunk so memory stays
+//! flat, with progress and cancellation through a [`SweepObserver`].
+
+use crate::error::SimulateError;
+use crate::simulation::Simulation;
+use crate::simulator::{RunInput, Simulator};
+use rayon::prelude::*;
+
+/// Watches a sweep: told how many points there are and when each finishes, asked between
+/// chunks whether to stop. Called from the worker threads (hence `Sync`).
+pub trait SweepObserver: Sync {
+    /// The sweep starts with `total` points.
+    fn started(&self, total: usize) {
+        let _ = total;
+    }
+
+    /// Point `index` finished, successfully or not.
+    fn point_done(&self, index: usize, succeeded: bool) {
+        let _ = (index, succeeded);
+    }
+
+    /// `true` stops the sweep after the chunk being run: the points finished so far are
+    /// delivered, the rest are not run (Ctrl-C).
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// An observer that watches nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Unobserved;
+
+impl SweepObserver for Unobserved {}
+
+/// How a sweep runs.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepOptions {
+    /// Worker threads (`None`: rayon's default, one per core).
+    pub threads: Option<usize>,
+    /// Points run between two deliveries to the sink and two cancellation checks. The results
+    /// of a chunk are held in memory until delivered, so this bounds the sweep's memory.
+    pub chunk: usize,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        SweepOptions {
+            threads: None,
+            chunk: 256,
+        }
+    }
+}
+
+/// How a sweep ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SweepOutcome {
+    /// Points run and delivered.
+    pub completed: usize,
+    /// Of those, the points whose simulation failed.
+    pub failed: usize,
+    /// The observer stopped the sweep before every point ran.
+    pub cancelled: bool,
+}
+
+/// Why a sweep could not go on (a failing point is not one: it is delivered as a result).
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError<E> {
+    /// The thread pool could not be built.
+    #[error("cannot start {threads} sweep threads: {message}")]
+    Threads {
+        /// The number asked for.
+        threads: usize,
+        /// rayon's reason.
+        message: String,
+    },
+    /// The sink refused a result (an output file could not be written, say).
+    #[error(transparent)]
+    Sink(E),
+}
+
+/// Runs `indices` (points of a study, in order) on `simulator` in parallel: `input(k)` gives
+/// point `k`'s run, `reduce(k, &input, result)` turns its simulation (or failure) into what
+/// the caller keeps (a summary row, say; it runs on the worker thread, so the full trajectory
+/// need not be kept), and `sink(k, kept)` receives the results **in the order of `indices`**,
+/// chunk by chunk, on the calling thread. The results are the same bit for bit for any number
+/// of threads: every run is independent and deterministic.
+///
+/// # Errors
+/// [`SweepError::Sink`] when the sink fails (the sweep stops there), [`SweepError::Threads`]
+/// when the pool cannot be built.
+pub fn run_points<R, E>(
+    simulator: &Simulator,
+    indices: &[usize],
+    input: impl Fn(usize) -> RunInput + Sync,
+    reduce: impl Fn(usize, &RunInput, Result<Simulation, SimulateError>) -> (R, bool) + Sync,
+    mut sink: impl FnMut(usize, R) -> Result<(), E>,
+    options: &SweepOptions,
+    observer: &dyn SweepObserver,
+) -> Result<SweepOutcome, SweepError<E>>
+where
+    R: Send,
+{
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = options.threads {
+        builder = builder.num_threads(threads);
+    }
+    let pool = builder.build().map_err(|e| SweepError::Threads {
+        threads: options.threads.unwrap_or(0),
+        message: e.to_string(),
+    })?;
+    observer.started(indices.len());
+    let mut outcome = SweepOutcome {
+        completed: 0,
+        failed: 0,
+        cancelled: false,
+    };
+    for chunk in indices.chunks(options.chunk.max(1)) {
+        if observer.cancelled() {
+            outcome.cancelled = true;
+            break;
+        }
+        let results: Vec<(usize, R, bool)> = pool.install(|| {
+            chunk
+                .par_iter()
+                .map(|&k| {
+                    let run = input(k);
+                    let (kept, succeeded) = reduce(k, &run, simulator.run(&run));
+                    observer.point_done(k, succeeded);
+                    (k, kept, succeeded)
+                })
+                .collect()
+        });
+        for (k, kept, succeeded) in results {
+            sink(k, kept).map_err(SweepError::Sink)?;
+            outcome.completed += 1;
+            outcome.failed += usize::from(!succeeded);
+        }
+    }
+    Ok(outcome)
+}
