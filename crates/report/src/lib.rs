@@ -76,7 +76,7 @@ mod svg;
 mod text;
 mod topology;
 
-pub use plot::{PlotError, Series, response_svg};
+pub use plot::{Curve, PlotError, Series, overlay_svg, response_svg};
 
 #[cfg(test)]
 mod fixtures;

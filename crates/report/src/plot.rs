@@ -228,3 +228,148 @@ mod tests {
         assert_eq!(format_tick(0.0), "0");
     }
 }
+
+/// One curve of an overlay plot: a label (the point's varied values, `B = 1380 MPa`) and its
+/// values at the plot's times.
+#[derive(Debug, Clone, Copy)]
+pub struct Curve<'a> {
+    /// The legend label.
+    pub label: &'a str,
+    /// Its values, one per time.
+    pub values: &'a [f64],
+}
+
+/// An SVG of one variable for several runs on one panel against time `t` (seconds), one line
+/// per curve with a legend (the view of the book's Fig. 8.4c: the pressure response for
+/// B = 1380, 1035 and 518 MPa). Non-finite values are left out of the lines.
+pub fn overlay_svg(
+    title: &str,
+    variable: Series<'_>,
+    times: &[f64],
+    curves: &[Curve<'_>],
+) -> Result<String, PlotError> {
+    if curves.is_empty() || times.is_empty() {
+        return Err(PlotError::Empty);
+    }
+    for c in curves {
+        if c.values.len() != times.len() {
+            return Err(PlotError::Length {
+                name: c.label.to_string(),
+                expected: times.len(),
+                found: c.values.len(),
+            });
+        }
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, 480)).into_drawing_area();
+        draw_overlay(&root, title, variable, times, curves)
+            .map_err(|e| PlotError::Drawing(e.to_string()))?;
+        root.present()
+            .map_err(|e| PlotError::Drawing(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
+fn draw_overlay(
+    root: &Area<'_>,
+    title: &str,
+    variable: Series<'_>,
+    times: &[f64],
+    curves: &[Curve<'_>],
+) -> DrawResult {
+    root.fill(&WHITE)?;
+    let root = root.titled(title, ("sans-serif", 18))?;
+    let (t0, t1) = range(times);
+    let all: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.values.iter().copied())
+        .collect();
+    let (y0, y1) = range(&all);
+    let label = if variable.unit.is_empty() {
+        variable.name.to_string()
+    } else {
+        format!("{} [{}]", variable.name, variable.unit)
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .margin(8)
+        .x_label_area_size(30)
+        .y_label_area_size(80)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(label)
+        .y_label_formatter(&|v| format_tick(*v))
+        .x_label_formatter(&|v| format_tick(*v))
+        .draw()?;
+    for (i, c) in curves.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        let points = times
+            .iter()
+            .zip(c.values)
+            .filter(|(t, v)| t.is_finite() && v.is_finite())
+            .map(|(&t, &v)| (t, v));
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+            .label(c.label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod overlay_tests {
+    use super::*;
+
+    #[test]
+    fn one_line_and_one_legend_entry_per_curve() {
+        let times: Vec<f64> = (0..50).map(|i| f64::from(i) * 0.01).collect();
+        let curve =
+            |b: f64| -> Vec<f64> { times.iter().map(|t| 1e7 * (1.0 - (-t * b).exp())).collect() };
+        let (a, b, c) = (curve(10.0), curve(20.0), curve(40.0));
+        let labels = ["B = 518 MPa", "B = 1035 MPa", "B = 1380 MPa"];
+        let curves: Vec<Curve<'_>> = labels
+            .iter()
+            .zip([&a, &b, &c])
+            .map(|(label, values)| Curve { label, values })
+            .collect();
+        let variable = Series {
+            name: "Pp",
+            unit: "Pa",
+            values: &[],
+        };
+        let svg = overlay_svg("pump pressure", variable, &times, &curves).unwrap();
+        for label in labels {
+            assert!(svg.contains(label), "{label}");
+        }
+        assert!(svg.contains("Pp [Pa]"));
+        // Each curve: its line and its legend sample, in its own colour.
+        for colour in [
+            r##"stroke="#1F77B4""##,
+            r##"stroke="#D62728""##,
+            r##"stroke="#2CA02C""##,
+        ] {
+            assert_eq!(svg.matches(colour).count(), 2, "{colour}");
+        }
+        assert_eq!(
+            overlay_svg("x", variable, &times, &[]),
+            Err(PlotError::Empty)
+        );
+        let short = [Curve {
+            label: "p",
+            values: &a[..3],
+        }];
+        assert!(matches!(
+            overlay_svg("x", variable, &times, &short),
+            Err(PlotError::Length { .. })
+        ));
+    }
+}
