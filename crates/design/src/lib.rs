@@ -39,11 +39,13 @@
 #![deny(missing_docs)]
 
 mod error;
+mod metrics;
 mod rhs;
 mod simulation;
 mod simulator;
 
 pub use error::SimulateError;
+pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};

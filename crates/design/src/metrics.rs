@@ -1,0 +1,507 @@
+//! Response features of one sampled output: what a sweep summarises and what an optimiser can
+//! minimise (Dransfield Ch. 9, §9.5: "shortest rise time, minimum overshoot, and minimum
+//! settling time following step input"), beside the integral error criteria.
+//!
+//! [`response_metrics`] takes a response as samples `(times, values)`, the simulation's output
+//! grid, and gives its [`ResponseMetrics`]. No allocation, two passes over the samples (one to
+//! check them and find the extremes, one for the rest).
+//!
+//! # The response between samples
+//!
+//! The response is taken to be the **piecewise-linear interpolant** `y(t)` of the samples on
+//! `[t₀, T]` (`t₀ = times[0]`, `T` the last time): what a plot of the samples shows. Every
+//! feature below is an exact feature of that interpolant, so its extremes are sample values
+//! (attained at sample times) and its level crossings are interpolated linearly inside one
+//! sample interval. Nothing is extrapolated past `T`.
+//!
+//! # Definitions
+//!
+//! Times are measured from the first sample, taken as the instant the input is applied (the
+//! book's `t = 0`): on a [`Simulation`](crate::Simulation)'s grid, which starts at 0, they are
+//! the grid's times.
+//!
+//! - **Reference** `y₀`: the value the response starts from, the first sample by default
+//!   ([`MetricsConfig::reference`]).
+//! - **Steady-state value** `y_f`: the value the response settles to, the last sample by
+//!   default ([`MetricsConfig::steady_state`], MATLAB's `yfinal` in `stepinfo`). The change is
+//!   `Δ = y_f − y₀` and the *direction* of the response is the sign of `Δ`.
+//! - **Final value**: the last sample, whatever `y_f` is.
+//! - **Min, max**: the least and greatest sample.
+//! - **Peak time** `t_p`: the first time the response is at its extreme in its direction: the
+//!   first greatest sample when `Δ > 0`, the first least sample when `Δ < 0`; when `Δ = 0`, the
+//!   first sample farthest from `y₀` (the first sample when the response never moves).
+//! - **Rise time** (10–90 % by default, [`MetricsConfig::rise_low`], [`rise_high`]): `t_hi −
+//!   t_lo`, where `t_lo` and `t_hi` are the first times the response reaches the levels
+//!   `y₀ + 0.1·Δ` and `y₀ + 0.9·Δ` (reaches: is at or beyond the level in the direction of
+//!   `Δ`; `t₀` when the first sample already is). `None` when the response never reaches the
+//!   high level. With `y_f` the last sample every level between `y₀` and `y_f` is reached, so
+//!   the rise time is then `None` only when `Δ = 0`.
+//! - **Overshoot** (%): how far the response passes `y_f` in its direction, as a percentage of
+//!   `|Δ|`: `100·max(0, sign(Δ)·(y_peak − y_f))/|Δ|` with `y_peak` the sample at `t_p`; `0` when
+//!   it never passes `y_f`. (`None`, besides `Δ = 0`, in the one case where this percentage
+//!   overflows `f64`, `|Δ|` below about `1e−306` of the excursion.)
+//! - **Settling time** (2 % band by default, [`MetricsConfig::settling_band`]): the earliest
+//!   time `t_s` after which the response stays within the closed band `y_f ± 0.02·|Δ|` up to
+//!   `T`. It is `t₀` when every sample is in the band, and otherwise the interpolated crossing
+//!   of the band edge after the last sample outside it. `None` when the response **does not
+//!   settle within the span**: the last sample is outside the band (possible only with an
+//!   explicit `y_f`), or the response has been inside the band for less than the last
+//!   [`settling_dwell`] fraction (default 10 %) of the span `T − t₀`. The dwell rule is what
+//!   tells a response that has settled from one still moving at the end of the record: with
+//!   `y_f` the last sample, a ramp ends inside any band around its own last value (a 2 % band
+//!   for the last 2 % of its span), so the bare definition would report it as settled; the
+//!   book asks for a simulation time "greater than the settling time of the model response".
+//! - **Steady-state error**: `target − final value` when a target (desired final value,
+//!   [`MetricsConfig::target`]) is given; `None` otherwise. It follows the book's error sign,
+//!   `E = X1 − X2`, desired minus predicted.
+//!
+//! Rise time, overshoot and settling time are `None` (never NaN) when the response does not
+//! move, `Δ = 0`: there is no change to take percentages of.
+//!
+//! # Errors
+//!
+//! An unusable configuration ([`MetricsConfig::validate`]), times and values of different
+//! lengths, fewer than 2 samples, a non-finite time or value, times that do not increase
+//! strictly, or values (or times) so far apart that their differences overflow `f64` give a
+//! [`MetricsError`] naming what is wrong and where.
+//!
+//! [`rise_high`]: MetricsConfig::rise_high
+//! [`settling_dwell`]: MetricsConfig::settling_dwell
+//!
+//! # Example
+//!
+//! ```
+//! use design::{MetricsConfig, ResponseMetrics, response_metrics};
+//! // A first-order lag with τ = 1 s, sampled every 1 ms for 10 s.
+//! let times: Vec<f64> = (0..=10_000).map(|i| i as f64 * 1e-3).collect();
+//! let values: Vec<f64> = times.iter().map(|t| 1.0 - (-t).exp()).collect();
+//! let config = MetricsConfig { target: Some(1.0), ..MetricsConfig::default() };
+//! let m = response_metrics(&times, &values, &config)?;
+//! assert!((m.rise_time.unwrap() - 9f64.ln()).abs() < 1e-6); // τ·ln 9
+//! assert!((m.settling_time.unwrap() - 50f64.ln()).abs() < 1e-3); // ≈ τ·ln 50
+//! assert_eq!(m.overshoot_percent, Some(0.0));
+//! assert_eq!(ResponseMetrics::NAMES[4], "rise_time");
+//! # Ok::<(), design::MetricsError>(())
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+/// How [`response_metrics`] measures a response: the rise levels, the settling band and dwell,
+/// and the reference, steady-state and target values. Plain serde data; missing fields take
+/// their defaults and unknown fields are refused. [`response_metrics`] validates it
+/// ([`MetricsConfig::validate`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsConfig {
+    /// The low level of the rise time, as a fraction of the change `Δ` (default 0.1).
+    pub rise_low: f64,
+    /// The high level of the rise time, as a fraction of the change `Δ` (default 0.9).
+    pub rise_high: f64,
+    /// The settling band's half-width, as a fraction of `|Δ|` (default 0.02: the 2 % band).
+    pub settling_band: f64,
+    /// The fraction of the span `T − t₀` at the end of the record that the response must have
+    /// spent inside its band to count as settled (default 0.1; 0 for the bare definition).
+    pub settling_dwell: f64,
+    /// The reference `y₀` the response starts from, in the output's unit; `None`: the first
+    /// sample.
+    pub reference: Option<f64>,
+    /// The steady-state value `y_f` the rise levels, overshoot and settling band are measured
+    /// against, in the output's unit; `None`: the last sample. Set it to the target to measure
+    /// the features against the desired value rather than against where the response ended.
+    pub steady_state: Option<f64>,
+    /// The desired final value, in the output's unit, for the steady-state error; `None`: no
+    /// steady-state error.
+    pub target: Option<f64>,
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        MetricsConfig {
+            rise_low: 0.1,
+            rise_high: 0.9,
+            settling_band: 0.02,
+            settling_dwell: 0.1,
+            reference: None,
+            steady_state: None,
+            target: None,
+        }
+    }
+}
+
+impl MetricsConfig {
+    /// Checks the configuration: `0 < rise_low < rise_high < 1`, `0 < settling_band < 1`,
+    /// `0 ≤ settling_dwell < 1`, and `reference`, `steady_state` and `target` finite when given.
+    ///
+    /// # Errors
+    ///
+    /// [`MetricsError::InvalidConfig`] naming the first field at fault.
+    pub fn validate(&self) -> Result<(), MetricsError> {
+        let invalid = |field, value, requirement| {
+            Err(MetricsError::InvalidConfig {
+                field,
+                value,
+                requirement,
+            })
+        };
+        let fraction = |x: f64| x > 0.0 && x < 1.0;
+        if !fraction(self.rise_low) {
+            return invalid(
+                "rise_low",
+                self.rise_low,
+                "must lie strictly between 0 and 1",
+            );
+        }
+        if !fraction(self.rise_high) {
+            return invalid(
+                "rise_high",
+                self.rise_high,
+                "must lie strictly between 0 and 1",
+            );
+        }
+        if self.rise_high <= self.rise_low {
+            return invalid("rise_high", self.rise_high, "must be greater than rise_low");
+        }
+        if !fraction(self.settling_band) {
+            return invalid(
+                "settling_band",
+                self.settling_band,
+                "must lie strictly between 0 and 1",
+            );
+        }
+        if !(self.settling_dwell >= 0.0 && self.settling_dwell < 1.0) {
+            return invalid(
+                "settling_dwell",
+                self.settling_dwell,
+                "must be at least 0 and less than 1",
+            );
+        }
+        let given = [
+            ("reference", self.reference),
+            ("steady_state", self.steady_state),
+            ("target", self.target),
+        ];
+        for (field, value) in given {
+            if let Some(v) = value.filter(|v| !v.is_finite()) {
+                return invalid(field, v, "must be a finite number");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why [`response_metrics`] could not measure a response. Each variant names the setting, the
+/// sample or the sizes at fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MetricsError {
+    /// A [`MetricsConfig`] field is out of its range.
+    #[error("metrics setting `{field}` = {value} {requirement}")]
+    InvalidConfig {
+        /// The field's name.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must be.
+        requirement: &'static str,
+    },
+    /// Times and values have different lengths.
+    #[error("{times} times but {values} values: a response needs one value per time")]
+    LengthMismatch {
+        /// The number of times.
+        times: usize,
+        /// The number of values.
+        values: usize,
+    },
+    /// Fewer than 2 samples.
+    #[error("a response needs at least 2 samples, not {len}")]
+    TooFewSamples {
+        /// The number of samples given.
+        len: usize,
+    },
+    /// A time or value is NaN or infinite.
+    #[error("{what} at index {index} is {value}, not a finite number")]
+    NotFinite {
+        /// `time` or `value`.
+        what: &'static str,
+        /// The sample's index.
+        index: usize,
+        /// The time or value found.
+        value: f64,
+    },
+    /// A time is not greater than the one before it.
+    #[error(
+        "time at index {index} ({time}) is not after the previous one ({previous}): \
+         times must increase strictly"
+    )]
+    TimesNotIncreasing {
+        /// The index of the later sample.
+        index: usize,
+        /// The time at `index − 1`.
+        previous: f64,
+        /// The time at `index`.
+        time: f64,
+    },
+    /// Times, or values with the reference, steady-state and target values, span a range
+    /// wider than `f64` holds, so their differences would overflow.
+    #[error("the {what} range from {low} to {high} is wider than f64 holds")]
+    Overflow {
+        /// `times` or `values`.
+        what: &'static str,
+        /// The range's low end.
+        low: f64,
+        /// The range's high end.
+        high: f64,
+    },
+}
+
+/// The unit of one of the [`ResponseMetrics`] features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MetricUnit {
+    /// Seconds: peak, rise and settling times.
+    Seconds,
+    /// Percent of `|y_f − y₀|`: the overshoot.
+    Percent,
+    /// The response's own unit: final value, min, max, steady-state error.
+    Output,
+}
+
+impl MetricUnit {
+    /// The unit's symbol: `s`, `%`, or `output_unit` (the response's unit, e.g. `Pa`).
+    pub fn symbol(self, output_unit: &str) -> &str {
+        match self {
+            MetricUnit::Seconds => "s",
+            MetricUnit::Percent => "%",
+            MetricUnit::Output => output_unit,
+        }
+    }
+}
+
+/// The features of one response, as defined in the [module documentation](self): plain serde
+/// data, one row of a sweep's summary. Times in seconds from the first sample, the overshoot
+/// in percent, the values in the response's unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ResponseMetrics {
+    /// The last sample.
+    pub final_value: f64,
+    /// The least sample.
+    pub min: f64,
+    /// The greatest sample.
+    pub max: f64,
+    /// The first time the response is at its extreme in the direction of its change (s).
+    pub peak_time: f64,
+    /// From the first crossing of the low level to the first crossing of the high level (s).
+    pub rise_time: Option<f64>,
+    /// How far the response passes `y_f`, in percent of `|y_f − y₀|`.
+    pub overshoot_percent: Option<f64>,
+    /// The time after which the response stays within its band around `y_f` (s).
+    pub settling_time: Option<f64>,
+    /// Target minus final value, when a target is given.
+    pub steady_state_error: Option<f64>,
+}
+
+impl ResponseMetrics {
+    /// The features' names, in the fixed order of [`values`](Self::values) and of the struct's
+    /// fields (so of its serde form): the columns of a summary CSV.
+    pub const NAMES: [&'static str; 8] = [
+        "final_value",
+        "min",
+        "max",
+        "peak_time",
+        "rise_time",
+        "overshoot_percent",
+        "settling_time",
+        "steady_state_error",
+    ];
+
+    /// The features' units, in the order of [`NAMES`](Self::NAMES): times in seconds, the
+    /// overshoot in percent, the rest in the response's unit.
+    pub const UNITS: [MetricUnit; 8] = [
+        MetricUnit::Output,
+        MetricUnit::Output,
+        MetricUnit::Output,
+        MetricUnit::Seconds,
+        MetricUnit::Seconds,
+        MetricUnit::Percent,
+        MetricUnit::Seconds,
+        MetricUnit::Output,
+    ];
+
+    /// The features in the order of [`NAMES`](Self::NAMES); `None` where a feature is
+    /// undefined (an empty cell of a summary CSV).
+    pub fn values(&self) -> [Option<f64>; 8] {
+        [
+            Some(self.final_value),
+            Some(self.min),
+            Some(self.max),
+            Some(self.peak_time),
+            self.rise_time,
+            self.overshoot_percent,
+            self.settling_time,
+            self.steady_state_error,
+        ]
+    }
+}
+
+/// Measures the response sampled as `values` at `times` (strictly increasing, one value per
+/// time, at least 2 samples), to the definitions of the [module documentation](self).
+///
+/// # Errors
+///
+/// A [`MetricsError`] for an invalid `config`, mismatched lengths, fewer than 2 samples, a
+/// non-finite time or value, times not strictly increasing, or ranges that overflow `f64`.
+pub fn response_metrics(
+    times: &[f64],
+    values: &[f64],
+    config: &MetricsConfig,
+) -> Result<ResponseMetrics, MetricsError> {
+    config.validate()?;
+    if times.len() != values.len() {
+        return Err(MetricsError::LengthMismatch {
+            times: times.len(),
+            values: values.len(),
+        });
+    }
+    let ([t0, .., t_end], [y_first, .., y_last]) = (times, values) else {
+        return Err(MetricsError::TooFewSamples { len: values.len() });
+    };
+    let (t0, t_end, y_last) = (*t0, *t_end, *y_last);
+
+    // Pass 1: check the samples, find the extremes.
+    let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut previous = f64::NEG_INFINITY;
+    for (index, (&t, &y)) in times.iter().zip(values).enumerate() {
+        if !t.is_finite() {
+            return Err(MetricsError::NotFinite {
+                what: "time",
+                index,
+                value: t,
+            });
+        }
+        if !y.is_finite() {
+            return Err(MetricsError::NotFinite {
+                what: "value",
+                index,
+                value: y,
+            });
+        }
+        if index > 0 && t <= previous {
+            return Err(MetricsError::TimesNotIncreasing {
+                index,
+                previous,
+                time: t,
+            });
+        }
+        previous = t;
+        min = min.min(y);
+        max = max.max(y);
+    }
+
+    let y0 = config.reference.unwrap_or(*y_first);
+    let yf = config.steady_state.unwrap_or(y_last);
+    let (mut low, mut high) = (min.min(y0).min(yf), max.max(y0).max(yf));
+    if let Some(target) = config.target {
+        (low, high) = (low.min(target), high.max(target));
+    }
+    if !(high - low).is_finite() {
+        return Err(MetricsError::Overflow {
+            what: "values",
+            low,
+            high,
+        });
+    }
+    if !(t_end - t0).is_finite() {
+        return Err(MetricsError::Overflow {
+            what: "times",
+            low: t0,
+            high: t_end,
+        });
+    }
+    let steady_state_error = config.target.map(|target| target - y_last);
+
+    let delta = yf - y0;
+    let direction = if delta > 0.0 {
+        1.0
+    } else if delta < 0.0 {
+        -1.0
+    } else {
+        // The response does not move: only the value features and the peak are defined.
+        let mut peak = (t0, 0.0);
+        for (&t, &y) in times.iter().zip(values) {
+            let away = (y - y0).abs();
+            if away > peak.1 {
+                peak = (t, away);
+            }
+        }
+        return Ok(ResponseMetrics {
+            final_value: y_last,
+            min,
+            max,
+            peak_time: peak.0 - t0,
+            rise_time: None,
+            overshoot_percent: None,
+            settling_time: None,
+            steady_state_error,
+        });
+    };
+
+    // Pass 2: the peak, the first crossings of the rise levels, the entry into the band.
+    let (lo, hi) = (y0.min(yf), y0.max(yf));
+    // `y₀ + p·Δ` is monotone in `p` under rounding, so the levels keep their order.
+    let level = |p: f64| (y0 + p * delta).clamp(lo, hi);
+    let (level_low, level_high) = (level(config.rise_low), level(config.rise_high));
+    let band = config.settling_band * delta.abs();
+    let reached = |y: f64, level: f64| direction * (y - level) >= 0.0;
+
+    let mut peak = (t0, *y_first);
+    let mut t_low = reached(*y_first, level_low).then_some(t0);
+    let mut t_high = reached(*y_first, level_high).then_some(t0);
+    // The time the response last entered the band, `None` while it is outside.
+    let mut entered = ((y_first - yf).abs() <= band).then_some(t0);
+    let mut before = (t0, *y_first);
+    for (&t, &y) in times.iter().zip(values).skip(1) {
+        if direction * y > direction * peak.1 {
+            peak = (t, y);
+        }
+        if t_low.is_none() && reached(y, level_low) {
+            t_low = Some(crossing(before, (t, y), level_low));
+        }
+        if t_high.is_none() && reached(y, level_high) {
+            t_high = Some(crossing(before, (t, y), level_high));
+        }
+        if (y - yf).abs() > band {
+            entered = None;
+        } else if entered.is_none() {
+            // The sample before was outside the band: cross the edge on its side.
+            let edge = yf + (before.1 - yf).signum() * band;
+            entered = Some(crossing(before, (t, y), edge));
+        }
+        before = (t, y);
+    }
+
+    let rise_time = t_low.zip(t_high).map(|(t_lo, t_hi)| t_hi - t_lo);
+    let overshoot = 100.0 * (direction * (peak.1 - yf)).max(0.0) / delta.abs();
+    let settling_time = entered
+        .filter(|&t_s| t_end - t_s >= config.settling_dwell * (t_end - t0))
+        .map(|t_s| t_s - t0);
+    Ok(ResponseMetrics {
+        final_value: y_last,
+        min,
+        max,
+        peak_time: peak.0 - t0,
+        rise_time,
+        overshoot_percent: overshoot.is_finite().then_some(overshoot),
+        settling_time,
+        steady_state_error,
+    })
+}
+
+/// The time at which the line from sample `a` to sample `b` is at `level`, inside `[t_a, t_b]`
+/// (the caller knows `level` lies between `y_a`, excluded, and `y_b`).
+fn crossing((t_a, y_a): (f64, f64), (t_b, y_b): (f64, f64), level: f64) -> f64 {
+    let fraction = (level - y_a) / (y_b - y_a);
+    let fraction = if fraction.is_finite() {
+        fraction.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    (t_a + fraction * (t_b - t_a)).min(t_b)
+}
