@@ -505,3 +505,150 @@ fn crossing((t_a, y_a): (f64, f64), (t_b, y_b): (f64, f64), level: f64) -> f64 {
     };
     (t_a + fraction * (t_b - t_a)).min(t_b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `n` uniform times from 0 to `t_end`.
+    fn grid(t_end: f64, n: usize) -> Vec<f64> {
+        (0..n).map(|i| t_end * i as f64 / (n - 1) as f64).collect()
+    }
+
+    fn metrics(times: &[f64], values: &[f64]) -> ResponseMetrics {
+        response_metrics(times, values, &MetricsConfig::default()).unwrap()
+    }
+
+    /// The first time after `from` at which `g` changes sign, scanning by `step` up to `to`
+    /// (backwards when `step < 0`), refined by bisection to the last bit.
+    fn sign_change(g: impl Fn(f64) -> f64, from: f64, to: f64, step: f64) -> f64 {
+        let start = g(from) > 0.0;
+        let mut a = from;
+        loop {
+            let b = a + step;
+            assert!(
+                (b - to) * step.signum() <= 0.0,
+                "no sign change before {to}"
+            );
+            if (g(b) > 0.0) != start {
+                let (mut a, mut b) = (a, b);
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if (g(m) > 0.0) == start { a = m } else { b = m }
+                }
+                return 0.5 * (a + b);
+            }
+            a = b;
+        }
+    }
+
+    /// First-order lag, τ = 0.8 s, 20 τ sampled at h = τ/1000.
+    ///
+    /// Tolerances from the sampling: y is concave, so each chord lies below it by at most
+    /// h²·max|y''|/8 = h²·e^(−tᵢ/τ)/(8τ²) on its interval, and its crossing of a level is late
+    /// by at most that over the least slope on the interval, e^(−tᵢ₊₁/τ)/τ: δ ≤ h²·e^(h/τ)/(8τ)
+    /// (1e-7 s here, a thousandth of h, so a crossing taken at a sample time would fail). The
+    /// rise time is a difference of two such delays, so it is off by at most δ too. The record
+    /// ends at 20 τ, so y_f = 1 − ε, ε = e^(−20): that moves the 90 % crossing by −9ετ and the
+    /// 2 % band edge (0.98·y_f: e^(−t/τ) = 0.02 + 0.98ε) by −49ετ, bounded here by 10ετ and 50ετ.
+    #[test]
+    fn first_order_lag_matches_its_closed_forms() {
+        let tau = 0.8;
+        let (t_end, n) = (20.0 * tau, 20_001);
+        let times = grid(t_end, n);
+        let values: Vec<f64> = times.iter().map(|t| 1.0 - (-t / tau).exp()).collect();
+        let m = metrics(&times, &values);
+
+        let h = t_end / (n - 1) as f64;
+        let delay = h * h * (h / tau).exp() / (8.0 * tau);
+        let eps = (-t_end / tau).exp();
+        assert!(
+            delay < h / 1000.0,
+            "the tolerance must be finer than the grid"
+        );
+
+        let rise = m.rise_time.unwrap();
+        assert!(
+            (rise - tau * 9f64.ln()).abs() <= delay + 10.0 * eps * tau + 1e-12,
+            "rise {rise} vs τ·ln 9 = {}",
+            tau * 9f64.ln()
+        );
+        let settling = m.settling_time.unwrap();
+        assert!(
+            (settling - tau * 50f64.ln()).abs() <= delay + 50.0 * eps * tau + 1e-12,
+            "settling {settling} vs τ·ln 50 = {}",
+            tau * 50f64.ln()
+        );
+        assert_eq!(m.overshoot_percent, Some(0.0));
+        assert!((m.final_value - (1.0 - eps)).abs() < 1e-15);
+        assert_eq!((m.min, m.max), (0.0, m.final_value));
+        assert_eq!(m.peak_time, t_end); // monotone: the peak is the last sample
+        assert_eq!(m.steady_state_error, None);
+    }
+
+    /// Underdamped second order, ζ = 0.3, ωn = 2 rad/s, 50 s sampled at h = 1 ms.
+    ///
+    /// |y''(t)| ≤ ωn²·e^(−ζωn t)/√(1−ζ²) =: M(t). Peak: the samples either side of π/ωd
+    /// bracket the first (and highest) peak and y is unimodal there, so the greatest sample is
+    /// one of them: peak time within h. The nearer is within h/2, so the greatest sample is
+    /// below the peak by at most M(0)·h²/8. The record's y_f differs from 1 by |y_f − 1| (an
+    /// e^(−30) here); the overshoot's tolerance adds 3 of it. Crossings (rise levels, the last
+    /// exit from the band found by a fine scan of the exact y, then bisection): a chord is off
+    /// by at most M(t − h)·h²/8, so its crossing by that over (|y'| − M(t − h)·h), |y'| the
+    /// exact slope at the crossing (asserted not small: the crossings are not tangential).
+    #[test]
+    fn underdamped_second_order_matches_its_closed_forms() {
+        let (zeta, wn) = (0.3f64, 2.0f64);
+        let root = (1.0 - zeta * zeta).sqrt();
+        let wd = wn * root;
+        let y =
+            |t: f64| 1.0 - (-zeta * wn * t).exp() * ((wd * t).cos() + zeta / root * (wd * t).sin());
+        let dy = |t: f64| wn / root * (-zeta * wn * t).exp() * (wd * t).sin();
+        let curvature = |t: f64| wn * wn * (-zeta * wn * t).exp() / root;
+
+        let (t_end, n) = (50.0, 50_001);
+        let times = grid(t_end, n);
+        let values: Vec<f64> = times.iter().map(|&t| y(t)).collect();
+        let m = metrics(&times, &values);
+        let h = t_end / (n - 1) as f64;
+        let yf = m.final_value;
+
+        let overshoot = 100.0 * (-std::f64::consts::PI * zeta / root).exp();
+        assert!(
+            (m.overshoot_percent.unwrap() - overshoot).abs()
+                <= 100.0 * (curvature(0.0) * h * h / 8.0 + 3.0 * (yf - 1.0).abs()) + 1e-9,
+            "overshoot {:?} % vs {overshoot} %",
+            m.overshoot_percent
+        );
+        assert!((m.peak_time - std::f64::consts::PI / wd).abs() <= h);
+
+        // The crossing tolerance at a crossing time `tc`.
+        let tolerance = |tc: f64| {
+            let chord = curvature(tc - h) * h * h / 8.0;
+            let slope = dy(tc).abs() - curvature(tc - h) * h;
+            assert!(
+                slope > 100.0 * chord / h,
+                "crossing at {tc} is nearly tangential"
+            );
+            chord / slope + 1e-12
+        };
+        let first = |level: f64| sign_change(|t| y(t) - level, 0.0, t_end, h / 50.0);
+        let (t10, t90) = (first(0.1 * yf), first(0.9 * yf));
+        let rise = m.rise_time.unwrap();
+        assert!(
+            (rise - (t90 - t10)).abs() <= tolerance(t10) + tolerance(t90),
+            "rise {rise} vs {}",
+            t90 - t10
+        );
+
+        let band = 0.02 * yf;
+        let last_exit = sign_change(|t| (y(t) - yf).abs() - band, t_end, 0.0, -h / 50.0);
+        let settling = m.settling_time.unwrap();
+        assert!(
+            (settling - last_exit).abs() <= tolerance(last_exit),
+            "settling {settling} vs the exact last exit {last_exit} (4/(ζωn) = {})",
+            4.0 / (zeta * wn)
+        );
+    }
+}
