@@ -651,4 +651,468 @@ mod tests {
             4.0 / (zeta * wn)
         );
     }
+
+    /// A damped step from 0 to 1 (ζ = 0.4, ωn = 3 rad/s) on 10 s, 2001 samples.
+    fn damped_step() -> (Vec<f64>, Vec<f64>) {
+        let times = grid(10.0, 2001);
+        let values = times
+            .iter()
+            .map(|&t| 1.0 - (-1.2 * t).exp() * ((2.75 * t).cos() + 0.436 * (2.75 * t).sin()))
+            .collect();
+        (times, values)
+    }
+
+    #[test]
+    fn a_falling_response_has_the_features_of_its_mirror_image() {
+        let (times, rising) = damped_step();
+        let config = MetricsConfig {
+            target: Some(1.0),
+            ..MetricsConfig::default()
+        };
+        let up = response_metrics(&times, &rising, &config).unwrap();
+        assert!(up.overshoot_percent.unwrap() > 10.0);
+
+        // The negation: exactly the same times and overshoot, mirrored values.
+        let falling: Vec<f64> = rising.iter().map(|y| -y).collect();
+        let mirrored = MetricsConfig {
+            target: Some(-1.0),
+            ..config
+        };
+        let down = response_metrics(&times, &falling, &mirrored).unwrap();
+        assert_eq!(
+            (
+                down.peak_time,
+                down.rise_time,
+                down.overshoot_percent,
+                down.settling_time
+            ),
+            (
+                up.peak_time,
+                up.rise_time,
+                up.overshoot_percent,
+                up.settling_time
+            )
+        );
+        assert_eq!(
+            (down.final_value, down.min, down.max),
+            (-up.final_value, -up.max, -up.min)
+        );
+        assert_eq!(down.steady_state_error, up.steady_state_error.map(|e| -e));
+
+        // A step down from 5 to 2 and its mirror about 3.5, a step up from 2 to 5.
+        let step_down: Vec<f64> = rising.iter().map(|y| 5.0 - 3.0 * y).collect();
+        let step_up: Vec<f64> = step_down.iter().map(|y| 7.0 - y).collect();
+        let down = metrics(&times, &step_down);
+        let up = metrics(&times, &step_up);
+        assert_eq!(down.peak_time, up.peak_time);
+        let close = |a: Option<f64>, b: Option<f64>| (a.unwrap() - b.unwrap()).abs() < 1e-9;
+        assert!(close(down.rise_time, up.rise_time));
+        assert!(close(down.overshoot_percent, up.overshoot_percent));
+        assert!(close(down.settling_time, up.settling_time));
+        assert!((down.min - (7.0 - up.max)).abs() < 1e-12);
+        assert!((down.max - (7.0 - up.min)).abs() < 1e-12);
+        assert!(down.min < 2.0, "the step down undershoots 2");
+    }
+
+    #[test]
+    fn a_ramp_rises_but_never_settles_within_the_span() {
+        let times = grid(10.0, 101);
+        let values: Vec<f64> = times.iter().map(|t| 1.0 + 2.0 * t).collect();
+        let m = metrics(&times, &values);
+        assert!((m.rise_time.unwrap() - 8.0).abs() < 1e-12); // linear: interpolation is exact
+        assert_eq!(m.overshoot_percent, Some(0.0));
+        assert_eq!(m.peak_time, 10.0);
+        assert_eq!(
+            m.settling_time, None,
+            "inside its 2 % band only for the last 2 %"
+        );
+        // Without the dwell rule it is "settled" when it enters the band, at 9.8 s.
+        let bare = MetricsConfig {
+            settling_dwell: 0.0,
+            ..MetricsConfig::default()
+        };
+        let m = response_metrics(&times, &values, &bare).unwrap();
+        assert!((m.settling_time.unwrap() - 9.8).abs() < 1e-12);
+        // A response inside its band from the first sample settles at once.
+        let wide = MetricsConfig {
+            settling_band: 0.99,
+            reference: Some(-2000.0),
+            ..MetricsConfig::default()
+        };
+        let m = response_metrics(&times, &values, &wide).unwrap();
+        assert_eq!(m.settling_time, Some(0.0));
+    }
+
+    #[test]
+    fn a_response_that_does_not_move_has_no_relative_features() {
+        let times = grid(1.0, 5);
+        let config = MetricsConfig {
+            target: Some(4.0),
+            ..MetricsConfig::default()
+        };
+        let m = response_metrics(&times, &[3.0; 5], &config).unwrap();
+        assert_eq!(
+            m,
+            ResponseMetrics {
+                final_value: 3.0,
+                min: 3.0,
+                max: 3.0,
+                peak_time: 0.0,
+                rise_time: None,
+                overshoot_percent: None,
+                settling_time: None,
+                steady_state_error: Some(1.0),
+            }
+        );
+        // Out and back: the peak is the first sample farthest from the start.
+        let m = metrics(&times, &[0.0, 1.0, -2.0, 2.0, 0.0]);
+        assert_eq!((m.peak_time, m.min, m.max), (0.5, -2.0, 2.0));
+        assert_eq!(
+            (m.rise_time, m.overshoot_percent, m.settling_time),
+            (None, None, None)
+        );
+    }
+
+    #[test]
+    fn an_explicit_steady_state_the_response_never_reaches() {
+        // A lag, τ = 1 s, cut at 1 s (at 63 %), measured against its steady state 1.
+        let times = grid(1.0, 1001);
+        let values: Vec<f64> = times.iter().map(|t| 1.0 - (-t).exp()).collect();
+        let config = MetricsConfig {
+            steady_state: Some(1.0),
+            target: Some(1.0),
+            ..MetricsConfig::default()
+        };
+        let m = response_metrics(&times, &values, &config).unwrap();
+        assert_eq!(m.rise_time, None, "never reaches 90 %");
+        assert_eq!(m.settling_time, None, "ends outside the band");
+        assert_eq!(m.overshoot_percent, Some(0.0));
+        assert!((m.steady_state_error.unwrap() - (-1f64).exp()).abs() < 1e-15);
+        // From the last sample instead, it rises and (bare definition) settles.
+        let m = metrics(&times, &values);
+        assert!(m.rise_time.is_some());
+    }
+
+    #[test]
+    fn a_reference_below_the_first_sample() {
+        // y = 1 − 0.5·e^(−t) from 0.5, measured from y₀ = 0: the 10 % level is passed at the
+        // first sample, the 90 % level at ln 5 (y_f = 1 to 1e-9 at 30 s).
+        let times = grid(30.0, 30_001);
+        let values: Vec<f64> = times.iter().map(|t| 1.0 - 0.5 * (-t).exp()).collect();
+        let config = MetricsConfig {
+            reference: Some(0.0),
+            ..MetricsConfig::default()
+        };
+        let m = response_metrics(&times, &values, &config).unwrap();
+        assert!((m.rise_time.unwrap() - 5f64.ln()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn times_are_measured_from_the_first_sample() {
+        let (times, values) = damped_step();
+        let later: Vec<f64> = times.iter().map(|t| t + 100.0).collect();
+        let (a, b) = (metrics(&times, &values), metrics(&later, &values));
+        assert!((a.peak_time - b.peak_time).abs() < 1e-12);
+        assert!((a.settling_time.unwrap() - b.settling_time.unwrap()).abs() < 1e-12);
+        assert!((a.rise_time.unwrap() - b.rise_time.unwrap()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_samples_are_errors_that_say_where() {
+        let config = MetricsConfig::default();
+        let err = response_metrics(&[0.0, 1.0, 2.0], &[0.0, 1.0], &config).unwrap_err();
+        assert_eq!(
+            err,
+            MetricsError::LengthMismatch {
+                times: 3,
+                values: 2
+            }
+        );
+        assert_eq!(
+            err.to_string(),
+            "3 times but 2 values: a response needs one value per time"
+        );
+        for n in [0, 1] {
+            let err = response_metrics(&[0.0; 1][..n], &[1.0; 1][..n], &config).unwrap_err();
+            assert_eq!(err, MetricsError::TooFewSamples { len: n });
+        }
+        let err = response_metrics(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, f64::NAN, 3.0], &config)
+            .unwrap_err();
+        assert!(matches!(
+            err,
+            MetricsError::NotFinite { what: "value", index: 2, value } if value.is_nan()
+        ));
+        assert_eq!(
+            err.to_string(),
+            "value at index 2 is NaN, not a finite number"
+        );
+        let last_nan = response_metrics(&[0.0, 1.0], &[0.0, f64::NAN], &config);
+        assert!(matches!(
+            last_nan,
+            Err(MetricsError::NotFinite { index: 1, .. })
+        ));
+        let err = response_metrics(&[0.0, f64::INFINITY], &[0.0, 1.0], &config).unwrap_err();
+        assert_eq!(
+            err,
+            MetricsError::NotFinite {
+                what: "time",
+                index: 1,
+                value: f64::INFINITY
+            }
+        );
+        let err = response_metrics(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0], &config).unwrap_err();
+        assert_eq!(
+            err,
+            MetricsError::TimesNotIncreasing {
+                index: 2,
+                previous: 1.0,
+                time: 1.0
+            }
+        );
+        let err = response_metrics(&[0.0, 1.0], &[-1e308, 1e308], &config).unwrap_err();
+        assert!(matches!(err, MetricsError::Overflow { what: "values", .. }));
+        let err = response_metrics(&[-1e308, 1e308], &[0.0, 1.0], &config).unwrap_err();
+        assert!(matches!(err, MetricsError::Overflow { what: "times", .. }));
+        let far = MetricsConfig {
+            target: Some(1e308),
+            ..config
+        };
+        let err = response_metrics(&[0.0, 1.0], &[-1e308, 0.0], &far).unwrap_err();
+        assert!(matches!(err, MetricsError::Overflow { what: "values", .. }));
+    }
+
+    #[test]
+    fn an_overshoot_too_large_for_f64_is_none_not_infinite() {
+        let m = metrics(&[0.0, 1.0, 2.0], &[0.0, 1.0, 1e-320]);
+        assert_eq!(m.overshoot_percent, None);
+        assert!(m.values().iter().flatten().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn config_validation_names_the_field() {
+        assert_eq!(MetricsConfig::default().validate(), Ok(()));
+        let base = MetricsConfig::default();
+        let cases = [
+            (
+                "rise_low",
+                MetricsConfig {
+                    rise_low: 0.0,
+                    ..base
+                },
+            ),
+            (
+                "rise_low",
+                MetricsConfig {
+                    rise_low: f64::NAN,
+                    ..base
+                },
+            ),
+            (
+                "rise_high",
+                MetricsConfig {
+                    rise_high: 1.0,
+                    ..base
+                },
+            ),
+            (
+                "rise_high",
+                MetricsConfig {
+                    rise_low: 0.5,
+                    rise_high: 0.5,
+                    ..base
+                },
+            ),
+            (
+                "settling_band",
+                MetricsConfig {
+                    settling_band: 0.0,
+                    ..base
+                },
+            ),
+            (
+                "settling_band",
+                MetricsConfig {
+                    settling_band: 1.5,
+                    ..base
+                },
+            ),
+            (
+                "settling_dwell",
+                MetricsConfig {
+                    settling_dwell: -0.1,
+                    ..base
+                },
+            ),
+            (
+                "settling_dwell",
+                MetricsConfig {
+                    settling_dwell: 1.0,
+                    ..base
+                },
+            ),
+            (
+                "reference",
+                MetricsConfig {
+                    reference: Some(f64::NAN),
+                    ..base
+                },
+            ),
+            (
+                "steady_state",
+                MetricsConfig {
+                    steady_state: Some(f64::INFINITY),
+                    ..base
+                },
+            ),
+            (
+                "target",
+                MetricsConfig {
+                    target: Some(f64::NEG_INFINITY),
+                    ..base
+                },
+            ),
+        ];
+        for (name, config) in cases {
+            let err = config.validate().unwrap_err();
+            assert!(
+                matches!(err, MetricsError::InvalidConfig { field, .. } if field == name),
+                "{name}: {err}"
+            );
+            let run = response_metrics(&[0.0, 1.0], &[0.0, 1.0], &config);
+            assert_eq!(run.unwrap_err().to_string(), err.to_string());
+        }
+        let err = MetricsConfig {
+            rise_high: 0.05,
+            ..base
+        }
+        .validate()
+        .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "metrics setting `rise_high` = 0.05 must be greater than rise_low"
+        );
+    }
+
+    #[test]
+    fn config_is_plain_serde_data_with_defaults() {
+        let config: MetricsConfig = serde_json::from_str("{}").unwrap();
+        assert_eq!(config, MetricsConfig::default());
+        let config: MetricsConfig =
+            serde_json::from_str(r#"{"settling_band": 0.05, "target": 2.0}"#).unwrap();
+        assert_eq!(
+            (config.settling_band, config.target, config.rise_low),
+            (0.05, Some(2.0), 0.1)
+        );
+        assert!(serde_json::from_str::<MetricsConfig>(r#"{"band": 0.05}"#).is_err());
+        let json = serde_json::to_string(&config).unwrap();
+        assert_eq!(
+            serde_json::from_str::<MetricsConfig>(&json).unwrap(),
+            config
+        );
+    }
+
+    #[test]
+    fn names_units_and_values_follow_the_fields() {
+        // Distinct values, short in decimal (serde_json's default float parsing is not
+        // round-trip for every last bit).
+        let m = ResponseMetrics {
+            final_value: 1.5,
+            min: -0.25,
+            max: 2.0,
+            peak_time: 0.75,
+            rise_time: Some(0.5),
+            overshoot_percent: Some(33.0),
+            settling_time: None,
+            steady_state_error: Some(-0.125),
+        };
+        let json = serde_json::to_string(&m).unwrap();
+        let object: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(&json).unwrap();
+        assert_eq!(object.len(), ResponseMetrics::NAMES.len());
+        let mut at = 0;
+        for (name, value) in ResponseMetrics::NAMES.iter().zip(m.values()) {
+            assert_eq!(object[*name].as_f64(), value, "{name}");
+            // Serialised in the order of NAMES.
+            let key = format!("\"{name}\":");
+            let position = json.find(&key).unwrap();
+            assert!(position >= at, "{name} out of order in {json}");
+            at = position;
+        }
+        let units = ResponseMetrics::UNITS.map(|u| u.symbol("Pa"));
+        assert_eq!(units, ["Pa", "Pa", "Pa", "s", "s", "%", "s", "Pa"]);
+        let back: ResponseMetrics = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, m);
+    }
+
+    /// A strictly increasing response: times from `t_start` by the steps, values from
+    /// `y_start` by the increments.
+    fn monotone(t_start: f64, y_start: f64, steps: &[(f64, f64)]) -> (Vec<f64>, Vec<f64>) {
+        let (mut t, mut y) = (t_start, y_start);
+        let mut times = vec![t];
+        let mut values = vec![y];
+        for (dt, dy) in steps {
+            t += dt;
+            y += dy;
+            times.push(t);
+            values.push(y);
+        }
+        (times, values)
+    }
+
+    proptest! {
+        /// Rounding: values reach |y| ≲ 200 + |offset/scale| ≤ 1.02e4 against increments
+        /// ≥ 1e-3, so a crossing fraction moves by ≲ 1e-16·1e7 = 1e-9 of a step (≤ 1 s):
+        /// times agree to 1e-7 s, values to 1e-9 of their magnitude.
+        #[test]
+        fn monotone_responses(
+            steps in prop::collection::vec((1e-3f64..1.0, 1e-3f64..1.0), 1..200),
+            t_start in -5.0f64..5.0,
+            y_start in -10.0f64..10.0,
+            scale in 0.01f64..100.0,
+            negative in any::<bool>(),
+            offset in -100.0f64..100.0,
+            target in -10.0f64..10.0,
+        ) {
+            let (times, values) = monotone(t_start, y_start, &steps);
+            let span = times[times.len() - 1] - times[0];
+            let config = MetricsConfig { target: Some(target), ..MetricsConfig::default() };
+            let m = response_metrics(&times, &values, &config).unwrap();
+            let rise = m.rise_time.unwrap();
+            prop_assert!((0.0..=span).contains(&rise), "rise {rise} outside [0, {span}]");
+            prop_assert_eq!(m.overshoot_percent, Some(0.0));
+            prop_assert_eq!(m.peak_time, span);
+            if let Some(settling) = m.settling_time {
+                prop_assert!((0.0..=span).contains(&settling));
+            }
+            let bare = MetricsConfig { settling_dwell: 0.0, ..config };
+            let settling = response_metrics(&times, &values, &bare).unwrap().settling_time;
+            prop_assert!(settling.is_some_and(|s| (0.0..=span).contains(&s)));
+
+            // a·y + b: the same times, the values mapped, the error scaled by a.
+            let a = if negative { -scale } else { scale };
+            let mapped: Vec<f64> = values.iter().map(|y| a * y + offset).collect();
+            let config_mapped = MetricsConfig { target: Some(a * target + offset), ..config };
+            let n = response_metrics(&times, &mapped, &config_mapped).unwrap();
+            let near = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol;
+            prop_assert!(near(n.rise_time.unwrap(), rise, 1e-7));
+            prop_assert_eq!(n.peak_time, m.peak_time);
+            prop_assert_eq!(n.overshoot_percent, Some(0.0));
+            match (n.settling_time, m.settling_time) {
+                (Some(x), Some(y)) => prop_assert!(near(x, y, 1e-7)),
+                (None, None) => {}
+                // The dwell rule may only flip at its threshold.
+                (x, y) => {
+                    let t_s = x.or(y).unwrap_or(0.0);
+                    prop_assert!(near(span - t_s, 0.1 * span, 1e-6), "{x:?} vs {y:?}");
+                }
+            }
+            let size = 1e-9 * (a.abs() * m.min.abs().max(m.max.abs()) + offset.abs());
+            prop_assert!(near(n.final_value, a * m.final_value + offset, size));
+            let (low, high) = if negative { (m.max, m.min) } else { (m.min, m.max) };
+            prop_assert!(near(n.min, a * low + offset, size));
+            prop_assert!(near(n.max, a * high + offset, size));
+            let error = m.steady_state_error.unwrap();
+            prop_assert!(near(n.steady_state_error.unwrap(), a * error, size + 1e-9 * a.abs() * target.abs()));
+        }
+    }
 }
