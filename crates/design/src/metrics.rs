@@ -2,87 +2,10 @@
 //! minimise (Dransfield Ch. 9, §9.5: "shortest rise time, minimum overshoot, and minimum
 //! settling time following step input"), beside the integral error criteria.
 //!
-//! [`response_metrics`] takes a response as samples `(times, values)`, the simulation's output
-//! grid, and gives its [`ResponseMetrics`]. No allocation, two passes over the samples (one to
-//! check them and find the extremes, one for the rest).
-//!
-//! # The response between samples
-//!
-//! The response is taken to be the **piecewise-linear interpolant** `y(t)` of the samples on
-//! `[t₀, T]` (`t₀ = times[0]`, `T` the last time): what a plot of the samples shows. Every
-//! feature below is an exact feature of that interpolant, so its extremes are sample values
-//! (attained at sample times) and its level crossings are interpolated linearly inside one
-//! sample interval. Nothing is extrapolated past `T`.
-//!
-//! # Definitions
-//!
-//! Times are measured from the first sample, taken as the instant the input is applied (the
-//! book's `t = 0`): on a [`Simulation`](crate::Simulation)'s grid, which starts at 0, they are
-//! the grid's times.
-//!
-//! - **Reference** `y₀`: the value the response starts from, the first sample by default
-//!   ([`MetricsConfig::reference`]).
-//! - **Steady-state value** `y_f`: the value the response settles to, the last sample by
-//!   default ([`MetricsConfig::steady_state`], MATLAB's `yfinal` in `stepinfo`). The change is
-//!   `Δ = y_f − y₀` and the *direction* of the response is the sign of `Δ`.
-//! - **Final value**: the last sample, whatever `y_f` is.
-//! - **Min, max**: the least and greatest sample.
-//! - **Peak time** `t_p`: the first time the response is at its extreme in its direction: the
-//!   first greatest sample when `Δ > 0`, the first least sample when `Δ < 0`; when `Δ = 0`, the
-//!   first sample farthest from `y₀` (the first sample when the response never moves).
-//! - **Rise time** (10–90 % by default, [`MetricsConfig::rise_low`], [`rise_high`]): `t_hi −
-//!   t_lo`, where `t_lo` and `t_hi` are the first times the response reaches the levels
-//!   `y₀ + 0.1·Δ` and `y₀ + 0.9·Δ` (reaches: is at or beyond the level in the direction of
-//!   `Δ`; `t₀` when the first sample already is). `None` when the response never reaches the
-//!   high level. With `y_f` the last sample every level between `y₀` and `y_f` is reached, so
-//!   the rise time is then `None` only when `Δ = 0`.
-//! - **Overshoot** (%): how far the response passes `y_f` in its direction, as a percentage of
-//!   `|Δ|`: `100·max(0, sign(Δ)·(y_peak − y_f))/|Δ|` with `y_peak` the sample at `t_p`; `0` when
-//!   it never passes `y_f`. (`None`, besides `Δ = 0`, in the one case where this percentage
-//!   overflows `f64`, `|Δ|` below about `1e−306` of the excursion.)
-//! - **Settling time** (2 % band by default, [`MetricsConfig::settling_band`]): the earliest
-//!   time `t_s` after which the response stays within the closed band `y_f ± 0.02·|Δ|` up to
-//!   `T`. It is `t₀` when every sample is in the band, and otherwise the interpolated crossing
-//!   of the band edge after the last sample outside it. `None` when the response **does not
-//!   settle within the span**: the last sample is outside the band (possible only with an
-//!   explicit `y_f`), or the response has been inside the band for less than the last
-//!   [`settling_dwell`] fraction (default 10 %) of the span `T − t₀`. The dwell rule is what
-//!   tells a response that has settled from one still moving at the end of the record: with
-//!   `y_f` the last sample, a ramp ends inside any band around its own last value (a 2 % band
-//!   for the last 2 % of its span), so the bare definition would report it as settled; the
-//!   book asks for a simulation time "greater than the settling time of the model response".
-//! - **Steady-state error**: `target − final value` when a target (desired final value,
-//!   [`MetricsConfig::target`]) is given; `None` otherwise. It follows the book's error sign,
-//!   `E = X1 − X2`, desired minus predicted.
-//!
-//! Rise time, overshoot and settling time are `None` (never NaN) when the response does not
-//! move, `Δ = 0`: there is no change to take percentages of.
-//!
-//! # Errors
-//!
-//! An unusable configuration ([`MetricsConfig::validate`]), times and values of different
-//! lengths, fewer than 2 samples, a non-finite time or value, times that do not increase
-//! strictly, or values (or times) so far apart that their differences overflow `f64` give a
-//! [`MetricsError`] naming what is wrong and where.
-//!
-//! [`rise_high`]: MetricsConfig::rise_high
-//! [`settling_dwell`]: MetricsConfig::settling_dwell
-//!
-//! # Example
-//!
-//! ```
-//! use design::{MetricsConfig, ResponseMetrics, response_metrics};
-//! // A first-order lag with τ = 1 s, sampled every 1 ms for 10 s.
-//! let times: Vec<f64> = (0..=10_000).map(|i| i as f64 * 1e-3).collect();
-//! let values: Vec<f64> = times.iter().map(|t| 1.0 - (-t).exp()).collect();
-//! let config = MetricsConfig { target: Some(1.0), ..MetricsConfig::default() };
-//! let m = response_metrics(&times, &values, &config)?;
-//! assert!((m.rise_time.unwrap() - 9f64.ln()).abs() < 1e-6); // τ·ln 9
-//! assert!((m.settling_time.unwrap() - 50f64.ln()).abs() < 1e-3); // ≈ τ·ln 50
-//! assert_eq!(m.overshoot_percent, Some(0.0));
-//! assert_eq!(ResponseMetrics::NAMES[4], "rise_time");
-//! # Ok::<(), design::MetricsError>(())
-//! ```
+//! [`response_metrics`] measures a response given as samples `(times, values)`, the
+//! simulation's output grid, to the definitions on [`ResponseMetrics`], with a
+//! [`MetricsConfig`]; no allocation, two passes over the samples (one to check them and find
+//! the extremes, one for the rest).
 
 use serde::{Deserialize, Serialize};
 
@@ -275,9 +198,64 @@ impl MetricUnit {
     }
 }
 
-/// The features of one response, as defined in the [module documentation](self): plain serde
-/// data, one row of a sweep's summary. Times in seconds from the first sample, the overshoot
-/// in percent, the values in the response's unit.
+/// The features of one response, as [`response_metrics`] measures them: plain serde data, one
+/// row of a sweep's summary. Times in seconds from the first sample, the overshoot in percent,
+/// the values in the response's unit.
+///
+/// # The response between samples
+///
+/// The response is taken to be the **piecewise-linear interpolant** `y(t)` of the samples on
+/// `[t₀, T]` (`t₀ = times[0]`, `T` the last time): what a plot of the samples shows. Every
+/// feature below is an exact feature of that interpolant, so its extremes are sample values
+/// (attained at sample times) and its level crossings are interpolated linearly inside one
+/// sample interval. Nothing is extrapolated past `T`.
+///
+/// # Definitions
+///
+/// Times are measured from the first sample, taken as the instant the input is applied (the
+/// book's `t = 0`): on a [`Simulation`](crate::Simulation)'s grid, which starts at 0, they are
+/// the grid's times.
+///
+/// - **Reference** `y₀`: the value the response starts from, the first sample by default
+///   ([`MetricsConfig::reference`]).
+/// - **Steady-state value** `y_f`: the value the response settles to, the last sample by
+///   default ([`MetricsConfig::steady_state`], MATLAB's `yfinal` in `stepinfo`). The change is
+///   `Δ = y_f − y₀` and the *direction* of the response is the sign of `Δ`.
+/// - **Final value**: the last sample, whatever `y_f` is.
+/// - **Min, max**: the least and greatest sample.
+/// - **Peak time** `t_p`: the first time the response is at its extreme in its direction: the
+///   first greatest sample when `Δ > 0`, the first least sample when `Δ < 0`; when `Δ = 0`, the
+///   first sample farthest from `y₀` (the first sample when the response never moves).
+/// - **Rise time** (10–90 % by default, [`MetricsConfig::rise_low`], [`rise_high`]): `t_hi −
+///   t_lo`, where `t_lo` and `t_hi` are the first times the response reaches the levels
+///   `y₀ + 0.1·Δ` and `y₀ + 0.9·Δ` (reaches: is at or beyond the level in the direction of
+///   `Δ`; `t₀` when the first sample already is). `None` when the response never reaches the
+///   high level. With `y_f` the last sample every level between `y₀` and `y_f` is reached, so
+///   the rise time is then `None` only when `Δ = 0`.
+/// - **Overshoot** (%): how far the response passes `y_f` in its direction, as a percentage of
+///   `|Δ|`: `100·max(0, sign(Δ)·(y_peak − y_f))/|Δ|` with `y_peak` the sample at `t_p`; `0` when
+///   it never passes `y_f`. (`None`, besides `Δ = 0`, in the one case where this percentage
+///   overflows `f64`, `|Δ|` below about `1e−306` of the excursion.)
+/// - **Settling time** (2 % band by default, [`MetricsConfig::settling_band`]): the earliest
+///   time `t_s` after which the response stays within the closed band `y_f ± 0.02·|Δ|` up to
+///   `T`. It is `t₀` when every sample is in the band, and otherwise the interpolated crossing
+///   of the band edge after the last sample outside it. `None` when the response **does not
+///   settle within the span**: the last sample is outside the band (possible only with an
+///   explicit `y_f`), or the response has been inside the band for less than the last
+///   [`settling_dwell`] fraction (default 10 %) of the span `T − t₀`. The dwell rule is what
+///   tells a response that has settled from one still moving at the end of the record: with
+///   `y_f` the last sample, a ramp ends inside any band around its own last value (a 2 % band
+///   for the last 2 % of its span), so the bare definition would report it as settled; the
+///   book asks for a simulation time "greater than the settling time of the model response".
+/// - **Steady-state error**: `target − final value` when a target (desired final value,
+///   [`MetricsConfig::target`]) is given; `None` otherwise. It follows the book's error sign,
+///   `E = X1 − X2`, desired minus predicted.
+///
+/// Rise time, overshoot and settling time are `None` (never NaN) when the response does not
+/// move, `Δ = 0`: there is no change to take percentages of.
+///
+/// [`rise_high`]: MetricsConfig::rise_high
+/// [`settling_dwell`]: MetricsConfig::settling_dwell
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ResponseMetrics {
     /// The last sample.
@@ -342,12 +320,32 @@ impl ResponseMetrics {
 }
 
 /// Measures the response sampled as `values` at `times` (strictly increasing, one value per
-/// time, at least 2 samples), to the definitions of the [module documentation](self).
+/// time, at least 2 samples) to the definitions on [`ResponseMetrics`], the response between
+/// samples being their piecewise-linear interpolant. Allocation-free, two passes.
 ///
 /// # Errors
 ///
-/// A [`MetricsError`] for an invalid `config`, mismatched lengths, fewer than 2 samples, a
-/// non-finite time or value, times not strictly increasing, or ranges that overflow `f64`.
+/// A [`MetricsError`] naming what is wrong and where: an invalid `config`
+/// ([`MetricsConfig::validate`]), times and values of different lengths, fewer than 2
+/// samples, a non-finite time or value, times that do not increase strictly, or values (with
+/// the reference, steady-state and target values) or times so far apart that their
+/// differences overflow `f64`.
+///
+/// # Example
+///
+/// ```
+/// use design::{MetricsConfig, ResponseMetrics, response_metrics};
+/// // A first-order lag with τ = 1 s, sampled every 1 ms for 20 s.
+/// let times: Vec<f64> = (0..=20_000).map(|i| i as f64 * 1e-3).collect();
+/// let values: Vec<f64> = times.iter().map(|t| 1.0 - (-t).exp()).collect();
+/// let config = MetricsConfig { target: Some(1.0), ..MetricsConfig::default() };
+/// let m = response_metrics(&times, &values, &config)?;
+/// assert!((m.rise_time.unwrap() - 9f64.ln()).abs() < 1e-6); // τ·ln 9
+/// assert!((m.settling_time.unwrap() - 50f64.ln()).abs() < 1e-6); // τ·ln 50
+/// assert_eq!(m.overshoot_percent, Some(0.0));
+/// assert_eq!(ResponseMetrics::NAMES[4], "rise_time");
+/// # Ok::<(), design::MetricsError>(())
+/// ```
 pub fn response_metrics(
     times: &[f64],
     values: &[f64],
