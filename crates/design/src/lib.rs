@@ -39,12 +39,14 @@
 #![deny(missing_docs)]
 
 mod error;
+mod metrics;
 mod rhs;
 mod simulation;
 mod simulator;
 mod sweep;
 
 pub use error::SimulateError;
+pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
