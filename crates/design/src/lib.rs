@@ -43,6 +43,7 @@ mod metrics;
 mod rhs;
 mod simulation;
 mod simulator;
+mod summary;
 mod sweep;
 
 pub use error::SimulateError;
@@ -50,4 +51,5 @@ pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, resp
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
+pub use summary::SummaryLayout;
 pub use sweep::{SweepError, SweepObserver, SweepOptions, SweepOutcome, Unobserved, run_points};

@@ -131,3 +131,50 @@ fn a_failing_sink_stops_the_sweep_with_its_error() {
     assert!(matches!(result, Err(SweepError::Sink("disk full"))));
     assert_eq!(seen, 4);
 }
+
+#[test]
+fn summary_rows_have_the_points_values_metrics_and_errors() {
+    let state = common::state_model(common::VALVE_CYLINDER);
+    let simulator = Simulator::new(&state, &SimulatorConfig::default()).expect("compiles");
+    let layout = design::SummaryLayout::new(
+        &simulator,
+        vec![("Kf".into(), "kg·s^-1".into())],
+        &["Xm_dot".into(), "Pa".into()],
+        design::MetricsConfig::default(),
+    )
+    .expect("a layout");
+    let header = layout.header();
+    assert!(header.starts_with("point,Kf [kg·s^-1],status,Xm_dot.final_value [m·s^-1],"));
+    assert!(header.contains(",Xm_dot.rise_time [s],"));
+    assert!(header.contains(",Pa.overshoot_percent [%],"));
+    assert!(header.ends_with(",error\n"));
+    let n_fields = header.split(',').count();
+
+    let good = simulator.run(&RunInput::new(0.5).with_parameter("Kf", 1570.0));
+    let (row, ok) = layout.row(3, &[1570.0], &good);
+    assert!(ok);
+    let fields: Vec<&str> = row.trim_end().split(',').collect();
+    assert_eq!(fields.len(), n_fields, "{row}");
+    assert_eq!(&fields[..3], ["3", "1570", "ok"]);
+    let v_final: f64 = fields[3].parse().expect("a number");
+    assert!((v_final - 0.0687).abs() < 1e-3, "{v_final}");
+    assert_eq!(*fields.last().expect("an error field"), "");
+
+    let bad = simulator.run(&RunInput::new(0.5).with_parameter("Kf", f64::NAN));
+    let (row, ok) = layout.row(4, &[f64::NAN], &bad);
+    assert!(!ok);
+    assert!(row.starts_with("4,NaN,failed,,"), "{row}");
+    assert!(
+        row.trim_end()
+            .ends_with("\"parameter `Kf` = NaN is not a finite number\""),
+        "{row}"
+    );
+
+    let unknown = design::SummaryLayout::new(
+        &simulator,
+        Vec::new(),
+        &["Xm".into()],
+        design::MetricsConfig::default(),
+    );
+    assert!(unknown.is_err());
+}
