@@ -9,7 +9,9 @@
 //! stages), which the benchmarks and the peer benchmarks use too, and connects `solve`'s
 //! Dormand–Prince tableau to codegen's fused-stage compiler ([`fused_tableau`]).
 //!
-//! Sweeps, the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`].
+//! [`study`] defines parameter studies (a study file in TOML or the command line's `--vary`)
+//! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. The sweep runner,
+//! the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`] and on it.
 //!
 //! # Example
 //!
@@ -42,8 +44,14 @@ mod error;
 mod rhs;
 mod simulation;
 mod simulator;
+pub mod study;
 
 pub use error::SimulateError;
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
+pub use study::{
+    Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Fingerprint, Located, Location,
+    Point, Position, Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError,
+    StudyErrorKind, StudySpec, Target, Value,
+};
