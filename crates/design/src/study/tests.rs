@@ -664,6 +664,7 @@ fn every_error_names_the_place_and_the_reason() {
         ("cli n = 0", "B=1..3 MPa:0"),
         ("cli empty list", "B="),
         ("cli bounds in a grid", "B=1..3 MPa"),
+        ("cli from > to", "Kf=3..1 kN*s/m:5"),
     ] {
         out.push_str(&format!("{what}:\n  {}\n", resolved(text)));
     }
@@ -682,6 +683,24 @@ fn every_error_names_the_place_and_the_reason() {
         ..CliStudy::default()
     };
     out.push_str(&format!("cli t_end:\n  {}\n", t_end.to_spec().unwrap_err()));
+    // The errors `docs/study-format.md` shows are among them, verbatim.
+    let doc = include_str!(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/study-format.md"
+    ));
+    let shown = doc
+        .split("```text\n")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    for line in shown.lines() {
+        assert!(
+            out.contains(&format!("  {line}\n")),
+            "docs show an error no case gives: {line}"
+        );
+    }
     insta::assert_snapshot!(out);
 }
 
@@ -741,4 +760,28 @@ fn the_documented_examples_resolve() {
         checked += 1;
     }
     assert!(checked >= 3, "{checked}");
+}
+
+/// A point's run is what the simulator takes: the zip of two bulk moduli and two initial
+/// pressures runs as the same hand-written inputs do.
+#[test]
+fn points_run_on_the_simulator() {
+    let study = study(&format!(
+        "{HEADER}points = 51\ncombine = \"zip\"\n\
+         [[axis]]\nname = \"B\"\nvalues = [\"1380 MPa\", \"518 MPa\"]\n\
+         [[axis]]\ninit = \"Pa\"\nvalues = [\"0 MPa\", \"7 MPa\"]\n"
+    ));
+    let simulator = crate::Simulator::new(model(), &crate::SimulatorConfig::default()).unwrap();
+    let initial_pa = |sim: &crate::Simulation| sim.column("Pa").unwrap()[0];
+    let runs: Vec<crate::Simulation> = study
+        .points()
+        .map(|p| simulator.run(&p.run).unwrap())
+        .collect();
+    let by_hand = RunInput::new(0.5)
+        .with_points(51)
+        .with_parameter("B", 518e6)
+        .with_initial("Pa", 7e6);
+    assert_eq!(runs[1].rows, simulator.run(&by_hand).unwrap().rows);
+    assert_eq!((initial_pa(&runs[0]), initial_pa(&runs[1])), (0.0, 7e6));
+    assert_ne!(runs[0].rows, runs[1].rows);
 }
