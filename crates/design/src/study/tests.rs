@@ -785,3 +785,31 @@ fn points_run_on_the_simulator() {
     assert_eq!((initial_pa(&runs[0]), initial_pa(&runs[1])), (0.0, 7e6));
     assert_ne!(runs[0].rows, runs[1].rows);
 }
+
+mod robustness {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// Any text gives an axis or an error, never a panic; a parsed axis resolves or
+        /// errs, never panics either.
+        #[test]
+        fn command_line_axes_never_panic(text in "[BKfPa]{0,3}=?(log:)?[0-9. ,:eE+-]{0,12}(\\.\\.)?[0-9 .]{0,4}( ?[kMG]?(Pa|m|s|N))?(:[0-9-]{0,3})?") {
+            if let Ok(axis) = Axis::parse_cli(&text) {
+                let spec = StudySpec::new("m.hbm", Value::si(1.0)).with_axis(axis);
+                let _ = spec.resolve(model());
+            }
+        }
+
+        /// Any bytes of TOML-ish text give a study or an error, never a panic.
+        #[test]
+        fn study_files_never_panic(tail in "[\\[\\]a-z_=\" 0-9.,{}\n-]{0,80}") {
+            let text = format!("{HEADER}{tail}");
+            if let Ok(spec) = parse(&text) {
+                let _ = spec.resolve(model());
+            }
+        }
+    }
+}
