@@ -72,9 +72,17 @@ fn init_pa_half_the_supply_pressure_reaches_the_state_model_and_the_simulation()
             .position(|c| c.name == "Pa")
             .expect("a Pa column");
         assert_eq!(sim.times[0], 0.0);
-        assert_eq!(sim.rows[0][column], expected, "Ps = {ps:?}");
+        assert_eq!(
+            sim.row(0).expect("a first row")[column],
+            expected,
+            "Ps = {ps:?}"
+        );
         // The spool is shut until 10 ms: Pa has only begun to fall as the piston starts.
-        assert!(sim.rows[2][column] < expected, "{:?}", sim.rows[2]);
+        assert!(
+            sim.row(2).expect("a third row")[column] < expected,
+            "{:?}",
+            sim.row(2)
+        );
     }
 }
 

@@ -90,7 +90,7 @@ fn jit_interpreter_and_stiff_solver_agree() {
     let interp = run(Backend::Interpreter, hydrobond::solve::Solver::Dopri5);
     // The interpreter is bit-identical to the JIT, so the whole run is; and the JIT run's
     // Dormand–Prince stages are the fused compiled ones, the interpreter's six calls each.
-    assert_eq!(jit.rows, interp.rows);
+    assert_eq!(jit.values, interp.values);
     assert!(jit.trajectory.stats.fused_attempts > 0);
     assert_eq!(interp.trajectory.stats.fused_attempts, 0);
     let stiff = run(Backend::Jit, hydrobond::solve::Solver::Stiff);
@@ -296,8 +296,8 @@ fn fused_stages_from_the_start_midway_or_never_give_the_same_run() {
     );
     // Every attempt after the first step's start (the initial step costs two single calls).
     assert!(always.trajectory.stats.fused_attempts + 1 >= attempts(&always));
-    assert_eq!(never.rows, midway.rows);
-    assert_eq!(never.rows, always.rows);
+    assert_eq!(never.values, midway.values);
+    assert_eq!(never.values, always.values);
     assert_eq!(
         never.trajectory.stats.rhs_calls,
         always.trajectory.stats.rhs_calls

@@ -18,8 +18,11 @@ pub struct Simulation {
     pub times: Vec<f64>,
     /// The columns after time: the model's variables (or the outputs chosen at compile time).
     pub columns: Vec<Column>,
-    /// One row per time, one value per column (SI units).
-    pub rows: Vec<Vec<f64>>,
+    /// The values, row-major: one row per time, one value per column (SI units); the row at
+    /// `times[i]` is `values[i·m .. (i+1)·m]` with `m = columns.len()` (use
+    /// [`row`](Self::row) or [`rows`](Self::rows)). One flat buffer, so a run allocates its
+    /// output once, not once per row.
+    pub values: Vec<f64>,
     /// The integrator's trajectory of the states, with its statistics (`stats`), the events it
     /// located (`events`) and the stop times it landed on (`stops`).
     pub trajectory: solve::Trajectory,
@@ -42,7 +45,7 @@ impl Simulation {
             }
         }
         out.push('\n');
-        for (t, row) in self.times.iter().zip(&self.rows) {
+        for (t, row) in self.times.iter().zip(self.rows()) {
             let _ = write!(out, "{t}");
             for v in row {
                 let _ = write!(out, ",{v}");
@@ -52,10 +55,27 @@ impl Simulation {
         out
     }
 
+    /// The row of output time `i`, one value per column.
+    pub fn row(&self, i: usize) -> Option<&[f64]> {
+        let m = self.columns.len();
+        self.values.get(i * m..(i + 1) * m)
+    }
+
+    /// Every row, in time order.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        let m = self.columns.len().max(1);
+        let n = if self.columns.is_empty() {
+            0
+        } else {
+            self.times.len()
+        };
+        self.values.chunks_exact(m).take(n)
+    }
+
     /// The values of the column called `name`, one per time.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         let i = self.columns.iter().position(|c| c.name == name)?;
-        Some(self.rows.iter().map(|r| r[i]).collect())
+        Some(self.rows().map(|r| r[i]).collect())
     }
 
     /// The solver's work counters.
@@ -82,7 +102,7 @@ mod tests {
                     unit: String::new(),
                 },
             ],
-            rows: vec![vec![1.5e6, 1.0], vec![0.1, -2.0]],
+            values: vec![1.5e6, 1.0, 0.1, -2.0],
             trajectory: solve::Trajectory {
                 names: vec![],
                 times: vec![],
@@ -97,6 +117,9 @@ mod tests {
         assert_eq!(sim.to_csv(), "t [s],Pa [Pa],n\n0,1500000,1\n0.5,0.1,-2\n");
         assert_eq!(sim.column("n"), Some(vec![1.0, -2.0]));
         assert_eq!(sim.column("x"), None);
+        assert_eq!(sim.row(1), Some(&[0.1, -2.0][..]));
+        assert_eq!(sim.row(2), None);
+        assert_eq!(sim.rows().len(), 2);
         let json = serde_json::to_string(&sim).unwrap();
         let back: Simulation = serde_json::from_str(&json).unwrap();
         assert_eq!(back, sim);

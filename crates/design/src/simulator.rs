@@ -332,16 +332,20 @@ impl Simulator {
         let solved = solve::solve(&rhs, x0, &grid, input.solver, &input.solve);
         self.calls.fetch_add(rhs.calls(), Ordering::Relaxed);
         let trajectory = solved?;
-        let mut rows = Vec::with_capacity(trajectory.times.len());
-        for (&t, x) in trajectory.times.iter().zip(trajectory.rows()) {
-            let mut y = vec![0.0; self.columns.len()];
-            rhs.outputs(t, x, &mut y).map_err(SimulateError::Evaluate)?;
-            rows.push(y);
+        let m = self.columns.len();
+        let mut values = vec![0.0; trajectory.times.len() * m];
+        for ((&t, x), y) in trajectory
+            .times
+            .iter()
+            .zip(trajectory.rows())
+            .zip(values.chunks_exact_mut(m.max(1)))
+        {
+            rhs.outputs(t, x, y).map_err(SimulateError::Evaluate)?;
         }
         Ok(Simulation {
             times: trajectory.times.clone(),
             columns: self.columns.clone(),
-            rows,
+            values,
             event_origins: model.event_origins().to_vec(),
             trajectory,
         })

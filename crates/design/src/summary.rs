@@ -96,7 +96,7 @@ impl SummaryLayout {
                 .outputs
                 .iter()
                 .map(|(name, _, column)| {
-                    let values: Vec<f64> = sim.rows.iter().map(|r| r[*column]).collect();
+                    let values: Vec<f64> = sim.rows().map(|r| r[*column]).collect();
                     response_metrics(&sim.times, &values, &self.metrics)
                         .map_err(|e| format!("metrics of `{name}`: {e}"))
                 })

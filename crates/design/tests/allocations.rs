@@ -78,8 +78,9 @@ fn a_run_allocates_nothing_per_step() {
             n_short, n_long,
             "{name}: {n_short} allocations in {steps_short} steps, {n_long} in {steps_long}"
         );
-        // The output is 41 rows; the rest is a bounded number per run.
-        assert!(n_long < 41 + 80, "{name}: {n_long} allocations per run");
+        // Bounded per run: the output (one flat buffer, the column names and units), the
+        // integrator's work vectors once, the stop-time list.
+        assert!(n_long < 60, "{name}: {n_long} allocations per run");
         println!("{name}: {n_long} allocations per run ({steps_short} / {steps_long} steps)");
     }
 }

@@ -29,7 +29,7 @@ fn summaries(simulator: &Simulator, threads: usize, chunk: usize) -> Vec<(usize,
         input,
         |_, _, result| match result {
             Ok(sim) => {
-                let last = sim.rows.last().cloned().unwrap_or_default();
+                let last = sim.rows().last().map(<[f64]>::to_vec).unwrap_or_default();
                 let bits: Vec<String> = last.iter().map(|v| format!("{:x}", v.to_bits())).collect();
                 (bits.join(","), true)
             }

@@ -781,9 +781,9 @@ fn points_run_on_the_simulator() {
         .with_points(51)
         .with_parameter("B", 518e6)
         .with_initial("Pa", 7e6);
-    assert_eq!(runs[1].rows, simulator.run(&by_hand).unwrap().rows);
+    assert_eq!(runs[1].values, simulator.run(&by_hand).unwrap().values);
     assert_eq!((initial_pa(&runs[0]), initial_pa(&runs[1])), (0.0, 7e6));
-    assert_ne!(runs[0].rows, runs[1].rows);
+    assert_ne!(runs[0].values, runs[1].values);
 }
 
 mod robustness {

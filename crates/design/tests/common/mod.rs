@@ -19,7 +19,7 @@ pub(crate) fn state_model(text: &str) -> algebra::StateModel {
 /// The bits of every number of a run: times, rows and states.
 pub(crate) fn bits(sim: &design::Simulation) -> Vec<u64> {
     let mut out: Vec<u64> = sim.times.iter().map(|t| t.to_bits()).collect();
-    out.extend(sim.rows.iter().flatten().map(|v| v.to_bits()));
+    out.extend(sim.values.iter().map(|v| v.to_bits()));
     out.extend(sim.trajectory.states.iter().map(|v| v.to_bits()));
     out
 }
