@@ -32,6 +32,7 @@ pub use report;
 pub use solve;
 
 mod simulate;
+pub mod sweep;
 pub use simulate::{
     Column, FUSE_AFTER_CALLS, SimulateError, Simulation, SimulationConfig, simulate,
 };

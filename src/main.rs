@@ -42,6 +42,10 @@ enum Command {
     },
     /// Simulate: compile the state model (Cranelift JIT) and integrate it; write CSV and a plot.
     Simulate(SimulateArgs),
+    /// Sweep parameters or initial values: run a study's points on one compiled model in
+    /// parallel and write a summary CSV (response metrics per point), trajectories and an
+    /// overlay plot; `sweep merge` joins shard outputs.
+    Sweep(SweepArgs),
     /// Draw the bond graph as Graphviz DOT and as SVG, with half-arrows and causal strokes.
     Draw {
         /// The model file (.hbm text, or its JSON equivalent).
@@ -99,6 +103,89 @@ struct SimulateArgs {
     interpreter: bool,
 }
 
+/// The options of `hydrobond sweep`.
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// A study file (`.toml`, format in docs/study-format.md), or a model file with
+    /// `--t-end` and `--vary`.
+    #[arg(required = true)]
+    study: Option<PathBuf>,
+    /// With a model file: the end time, with a unit or in seconds.
+    #[arg(long = "t-end")]
+    t_end: Option<String>,
+    /// With a model file: vary a parameter, `NAME=V1,V2,…` or `NAME=FROM..TO UNIT:N`
+    /// (`log:` before FROM for logspace), e.g. `Kf=1..3 kN*s/m:11`.
+    #[arg(long = "vary", value_name = "AXIS")]
+    vary: Vec<String>,
+    /// With a model file: vary a state's initial value, as `--vary`.
+    #[arg(long = "vary-init", value_name = "AXIS")]
+    vary_init: Vec<String>,
+    /// With a model file: `grid` (Cartesian, first axis slowest) or `zip`.
+    #[arg(long)]
+    combine: Option<String>,
+    /// With a model file: `random:N[:SEED]` or `latin-hypercube:N[:SEED]` within the axes'
+    /// bounds (`NAME=FROM..TO UNIT`).
+    #[arg(long)]
+    sample: Option<String>,
+    /// With a model file: an output of interest (repeatable); default: the states.
+    #[arg(long = "output", value_name = "NAME")]
+    outputs: Vec<String>,
+    /// With a model file: the integration method.
+    #[arg(long, value_enum)]
+    solver: Option<SolverChoice>,
+    /// With a model file: number of output points from 0 to t_end.
+    #[arg(long)]
+    points: Option<i64>,
+    /// Write the summary CSV here (default: stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write every point's trajectory to this CSV (long format: point, t, variables).
+    #[arg(long)]
+    trajectories: Option<PathBuf>,
+    /// Write an overlay plot (SVG) of `--plot-var` for every point.
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// The variable of the overlay plot (default: the first output of interest).
+    #[arg(long = "plot-var")]
+    plot_var: Option<String>,
+    /// Run only shard K of N (0 ≤ K < N): a contiguous slice of the points (docs/cluster.md).
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
+    /// Allow a study of more points than the limit (100 000 by default).
+    #[arg(long)]
+    yes: bool,
+    /// Use the reference interpreter instead of the JIT.
+    #[arg(long)]
+    interpreter: bool,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Join the summaries of shards 0/N … (N−1)/N into the file one run would have written.
+    Merge {
+        /// The merged summary to write.
+        out: PathBuf,
+        /// The shard summaries, in any order.
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Overwrite an existing output file.
+        #[arg(long)]
+        force: bool,
+    },
+}
+
 /// The integration methods.
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum SolverChoice {
@@ -135,6 +222,7 @@ fn main() -> ExitCode {
         Command::Check { model, json } => check(&model, json),
         Command::Equations { model, form, json } => equations(&model, form, json),
         Command::Simulate(args) => simulate(&args),
+        Command::Sweep(args) => sweep(&args),
         Command::Draw {
             model,
             out_dir,
@@ -351,6 +439,227 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         sim.trajectory.events.len(),
         sim.trajectory.stops.len()
     ))
+}
+
+/// Refuses to overwrite an existing file unless `force`.
+fn check_new(path: &Path, force: bool) -> Result<(), Failure> {
+    if !force && path.exists() {
+        return Err(Failure::Io(format!(
+            "`{}` exists; give --force to overwrite it",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The progress bar and Ctrl-C flag of a sweep.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl hydrobond::design::SweepObserver for Progress {
+    fn started(&self, total: usize) {
+        if let Some(bar) = &self.bar {
+            bar.set_length(total as u64);
+        }
+    }
+    fn point_done(&self, _index: usize, _succeeded: bool) {
+        if let Some(bar) = &self.bar {
+            bar.inc(1);
+        }
+    }
+    fn cancelled(&self) -> bool {
+        self.interrupted.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
+
+fn sweep(args: &SweepArgs) -> Result<(), Failure> {
+    if let Some(SweepAction::Merge { out, parts, force }) = &args.action {
+        return merge(out, parts, *force);
+    }
+    let Some(path) = &args.study else {
+        return Err(Failure::Io(
+            "sweep: give a study file or a model file".into(),
+        ));
+    };
+    let usage = |e: hydrobond::design::StudyError| Failure::Io(e.to_string());
+    let is_study = path.extension().is_some_and(|e| e == "toml");
+    let mut spec = if is_study {
+        hydrobond::design::StudySpec::read(path).map_err(usage)?
+    } else {
+        let Some(t_end) = &args.t_end else {
+            return Err(Failure::Io(format!(
+                "sweep {}: a model file needs --t-end and --vary (or give a study file, .toml)",
+                path.display()
+            )));
+        };
+        let cli = hydrobond::design::CliStudy {
+            model: path.clone(),
+            t_end: t_end.clone(),
+            points: args.points,
+            solver: args.solver.map(|s| {
+                match s {
+                    SolverChoice::Rk4 => "rk4",
+                    SolverChoice::Dopri5 => "dopri5",
+                    SolverChoice::Stiff => "stiff",
+                }
+                .to_string()
+            }),
+            outputs: args.outputs.clone(),
+            vary: args.vary.clone(),
+            vary_init: args.vary_init.clone(),
+            combine: args.combine.clone(),
+            sample: args.sample.clone(),
+            yes: args.yes,
+            ..Default::default()
+        };
+        cli.to_spec().map_err(usage)?
+    };
+    if args.yes {
+        spec.max_points = u64::MAX;
+    }
+    let derived = derive(&spec.model)?;
+    let study = spec.resolve(&derived.state).map_err(usage)?;
+    let shard = match &args.shard {
+        None => None,
+        Some(text) => {
+            let parsed = text
+                .split_once('/')
+                .and_then(|(k, n)| Some((k.trim().parse().ok()?, n.trim().parse().ok()?)));
+            match parsed {
+                Some((k, n)) if k < n => Some((k, n)),
+                _ => {
+                    return Err(Failure::Io(format!(
+                        "--shard {text}: write K/N with 0 ≤ K < N, e.g. --shard 3/8"
+                    )));
+                }
+            }
+        }
+    };
+    for path in [&args.out, &args.trajectories, &args.plot]
+        .into_iter()
+        .flatten()
+    {
+        check_new(path, args.force)?;
+    }
+    let overlay = args.plot.as_ref().map(|_| {
+        args.plot_var
+            .clone()
+            .or_else(|| study.outputs().first().cloned())
+            .or_else(|| derived.state.states.first().map(|s| s.name.clone()))
+            .unwrap_or_default()
+    });
+    let settings = hydrobond::sweep::SweepSettings {
+        shard,
+        options: hydrobond::design::SweepOptions {
+            threads: args.threads,
+            ..Default::default()
+        },
+        simulator: hydrobond::design::SimulatorConfig::with_backend(if args.interpreter {
+            hydrobond::codegen::Backend::Interpreter
+        } else {
+            hydrobond::codegen::Backend::Jit
+        }),
+        trajectories: args.trajectories.is_some(),
+        overlay,
+    };
+    let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // Without the handler Ctrl-C kills the process: the finished points are written anyway.
+    let _ = signal_hook::flag::register(signal_hook::consts::SIGINT, interrupted.clone());
+    let show = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let progress = Progress {
+        bar: show.then(|| indicatif::ProgressBar::new(0)),
+        interrupted,
+    };
+    let create = |path: &Path| {
+        std::fs::File::create(path)
+            .map(std::io::BufWriter::new)
+            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))
+    };
+    let mut summary_file = args.out.as_deref().map(create).transpose()?;
+    let mut trajectory_file = args.trajectories.as_deref().map(create).transpose()?;
+    let stdout = std::io::stdout();
+    let mut stdout_lock = stdout.lock();
+    let summary: &mut dyn Write = match summary_file.as_mut() {
+        Some(f) => f,
+        None => &mut stdout_lock,
+    };
+    let trajectories = trajectory_file.as_mut().map(|f| f as &mut dyn Write);
+    let report = hydrobond::sweep::sweep(
+        &derived,
+        &study,
+        &settings,
+        summary,
+        trajectories,
+        &progress,
+    )
+    .map_err(|e| match e {
+        hydrobond::sweep::SweepFailure::Compile(_) => {
+            Failure::Model(format!("{}: {e}", spec.model.display()))
+        }
+        _ => Failure::Io(e.to_string()),
+    })?;
+    drop(stdout_lock);
+    if let Some(bar) = &progress.bar {
+        bar.finish_and_clear();
+    }
+    if let Some(mut f) = trajectory_file {
+        f.flush()
+            .map_err(|e| Failure::Io(format!("cannot write the trajectories: {e}")))?;
+    }
+    if let (Some(path), Some(svg)) = (&args.plot, &report.overlay) {
+        std::fs::write(path, svg)
+            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))?;
+    }
+    let o = report.outcome;
+    let not_run = report.range.len() - o.completed;
+    let line = format!(
+        "sweep: {} of {} points run ({}..{} of {}), {} failed{}",
+        o.completed,
+        report.range.len(),
+        report.range.start,
+        report.range.end,
+        report.total,
+        o.failed,
+        if o.cancelled {
+            format!(", interrupted: {not_run} not run")
+        } else {
+            String::new()
+        }
+    );
+    if o.failed > 0 || o.cancelled {
+        return Err(Failure::Model(line));
+    }
+    let mut stderr = std::io::stderr().lock();
+    let _ = writeln!(stderr, "hydrobond: {line}");
+    Ok(())
+}
+
+fn merge(out: &Path, parts: &[PathBuf], force: bool) -> Result<(), Failure> {
+    check_new(out, force)?;
+    let mut texts = Vec::with_capacity(parts.len());
+    for part in parts {
+        let text = std::fs::read_to_string(part)
+            .map_err(|e| Failure::Io(format!("cannot read `{}`: {e}", part.display())))?;
+        texts.push((part.display().to_string(), text));
+    }
+    let (merged, failed) =
+        hydrobond::sweep::merge(&texts).map_err(|e| Failure::Io(e.to_string()))?;
+    std::fs::write(out, merged)
+        .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", out.display())))?;
+    let line = format!(
+        "merged {} parts into {}: {} failed points",
+        parts.len(),
+        out.display(),
+        failed
+    );
+    if failed > 0 {
+        return Err(Failure::Model(line));
+    }
+    let mut stderr = std::io::stderr().lock();
+    let _ = writeln!(stderr, "hydrobond: {line}");
+    Ok(())
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
