@@ -318,3 +318,71 @@ fn the_cluster_scripts_cover_every_shard_once() {
         assert!(study.shard(n, n).is_none());
     }
 }
+
+/// Ctrl-C (SIGINT) stops a sweep after the chunk it is running: the finished points are
+/// written, in order, and the exit code and the last line say it was interrupted.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_sweep_keeps_the_finished_points() {
+    let dir = scratch("interrupt");
+    let out_path = dir.join("s.csv");
+    let child = Command::new(env!("CARGO_BIN_EXE_hydrobond"))
+        .args([
+            "sweep",
+            "examples/valve_cylinder_load.hbm",
+            "--t-end",
+            "2",
+            "--vary",
+            "Kf=1..3 kN*s/m:20000",
+            "--yes",
+            "--threads",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out_path)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the sweep starts");
+    // Wait until the first chunk is written, then interrupt.
+    let started = std::time::Instant::now();
+    while std::fs::read_to_string(&out_path).map_or(0, |t| t.lines().count()) < 3 {
+        assert!(started.elapsed().as_secs() < 120, "no rows written");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(kill.success());
+    let out = child.wait_with_output().expect("the sweep ends");
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let summary = text(&out_path);
+    let rows: Vec<usize> = summary
+        .lines()
+        .skip(2)
+        .map(|l| {
+            l.split(',')
+                .next()
+                .and_then(|k| k.parse().ok())
+                .expect("a point index")
+        })
+        .collect();
+    assert!(
+        !rows.is_empty() && rows.len() < 20_000,
+        "{} rows",
+        rows.len()
+    );
+    assert_eq!(
+        rows,
+        (0..rows.len()).collect::<Vec<_>>(),
+        "a prefix, in order"
+    );
+    assert!(
+        err.contains(&format!("sweep: {} of 20000 points run", rows.len())),
+        "{err}"
+    );
+}

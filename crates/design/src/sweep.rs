@@ -86,6 +86,59 @@ pub enum SweepError<E> {
 /// chunk by chunk, on the calling thread. The results are the same bit for bit for any number
 /// of threads: every run is independent and deterministic.
 ///
+/// # Example
+///
+/// A study over the lag's resistance, its points run on two threads with a progress counter,
+/// the final value of each kept:
+///
+/// ```
+/// use design::{Axis, RunInput, Simulator, SimulatorConfig, StudySpec, SweepObserver, Value};
+/// use std::sync::atomic::{AtomicUsize, Ordering};
+/// # fn state_model() -> algebra::StateModel {
+/// #     let text = "param R = 2 Pa*s/m^3\nparam Cv = 0.5 m^3/Pa\nparam P0 = 1 Pa\n\
+/// #         Se Ps effort = P0\nR Rl Pr = R*Q\nC Cl C = Cv\n\
+/// #         bond Ps -> 1:J [b1: P / Q] -> Rl [b2: Pr / Q]\nbond J -> Cl [b3: Pc / Q]\n";
+/// #     let graph = model::build_source("lag.hbm", text).unwrap();
+/// #     let causal = causality::assign(&graph);
+/// #     algebra::reduce(&algebra::derive(&graph, &causal).unwrap()).unwrap()
+/// # }
+/// struct Counter(AtomicUsize);
+/// impl SweepObserver for Counter {
+///     fn point_done(&self, _index: usize, _succeeded: bool) {
+///         self.0.fetch_add(1, Ordering::Relaxed);
+///     }
+/// }
+///
+/// let state = state_model();
+/// let study = StudySpec::new("lag.hbm", Value::parse_cli("--t-end", "1 s")?)
+///     .with_axis(Axis::parse_cli("R=1..4 Pa*s/m^3:4")?)
+///     .resolve(&state)?;
+/// let simulator = Simulator::new(&state, &SimulatorConfig::default())?;
+/// let indices: Vec<usize> = (0..study.len()).collect();
+/// let counter = Counter(AtomicUsize::new(0));
+/// let mut finals = Vec::new();
+/// let outcome = design::run_points(
+///     &simulator,
+///     &indices,
+///     |k| study.point(k).map(|p| p.run).unwrap_or_else(|| RunInput::new(1.0)),
+///     |_, _, result| match result {
+///         Ok(sim) => (sim.column("Pc").and_then(|c| c.last().copied()), true),
+///         Err(_) => (None, false),
+///     },
+///     |_, last| {
+///         finals.push(last);
+///         Ok::<(), std::convert::Infallible>(())
+///     },
+///     &design::SweepOptions { threads: Some(2), ..Default::default() },
+///     &counter,
+/// )?;
+/// assert_eq!((outcome.completed, outcome.failed), (4, 0));
+/// assert_eq!(counter.0.load(Ordering::Relaxed), 4);
+/// // τ = R·Cv: the larger the resistance, the less charged the capacitor after 1 s.
+/// assert!(finals.windows(2).all(|w| w[0] > w[1]));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
 /// # Errors
 /// [`SweepError::Sink`] when the sink fails (the sweep stops there), [`SweepError::Threads`]
 /// when the pool cannot be built.
