@@ -145,6 +145,10 @@ struct SweepArgs {
     /// Also write every point's trajectory to this CSV (long format: point, t, variables).
     #[arg(long)]
     trajectories: Option<PathBuf>,
+    /// Also write every point's trajectory as its own CSV (`point-00042.csv`) into this
+    /// directory (created if missing).
+    #[arg(long = "trajectory-dir")]
+    trajectory_dir: Option<PathBuf>,
     /// Write an overlay plot (SVG) of `--plot-var` for every point.
     #[arg(long)]
     plot: Option<PathBuf>,
@@ -543,6 +547,20 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     {
         check_new(path, args.force)?;
     }
+    if let Some(dir) = &args.trajectory_dir {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Io(format!("cannot create `{}`: {e}", dir.display())))?;
+        let taken = std::fs::read_dir(dir)
+            .map_err(|e| Failure::Io(format!("cannot read `{}`: {e}", dir.display())))?
+            .filter_map(Result::ok)
+            .any(|e| e.file_name().to_string_lossy().starts_with("point-"));
+        if taken && !args.force {
+            return Err(Failure::Io(format!(
+                "`{}` already holds point files; give --force to overwrite them",
+                dir.display()
+            )));
+        }
+    }
     let overlay = args.plot.as_ref().map(|_| {
         args.plot_var
             .clone()
@@ -562,6 +580,7 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             hydrobond::codegen::Backend::Jit
         }),
         trajectories: args.trajectories.is_some(),
+        trajectory_dir: args.trajectory_dir.clone(),
         overlay,
     };
     let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

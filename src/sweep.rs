@@ -21,6 +21,9 @@ pub struct SweepSettings {
     pub simulator: SimulatorConfig,
     /// Also write every point's trajectory, long format (`point,t [s],…`).
     pub trajectories: bool,
+    /// Also write every point's trajectory as its own CSV (`point-00042.csv`, the CSV of
+    /// `hydrobond simulate`) into this directory, which must exist.
+    pub trajectory_dir: Option<std::path::PathBuf>,
     /// Keep this output of every point for an overlay plot.
     pub overlay: Option<String>,
 }
@@ -144,6 +147,7 @@ pub fn sweep(
     struct Kept {
         row: String,
         trajectory: Option<String>,
+        own_file: Option<String>,
         overlay: Option<(String, Vec<f64>, Vec<f64>)>,
     }
     let label = |k: usize| -> String {
@@ -168,6 +172,10 @@ pub fn sweep(
             .trajectories
             .then(|| sim.as_ref().map(|s| trajectory_rows(k, s)))
             .flatten();
+        let own_file = settings
+            .trajectory_dir
+            .as_ref()
+            .and_then(|_| sim.as_ref().map(Simulation::to_csv));
         let overlay = overlay_column.and_then(|c| {
             sim.as_ref()
                 .map(|s| (label(k), s.times.clone(), s.rows().map(|r| r[c]).collect()))
@@ -176,14 +184,19 @@ pub fn sweep(
             Kept {
                 row,
                 trajectory,
+                own_file,
                 overlay,
             },
             ok,
         )
     };
     let mut curves: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
-    let sink = |_k: usize, kept: Kept| -> Result<(), std::io::Error> {
+    let digits = study.len().saturating_sub(1).to_string().len().max(5);
+    let sink = |k: usize, kept: Kept| -> Result<(), std::io::Error> {
         summary.write_all(kept.row.as_bytes())?;
+        if let (Some(dir), Some(text)) = (&settings.trajectory_dir, &kept.own_file) {
+            std::fs::write(dir.join(format!("point-{k:0digits$}.csv")), text)?;
+        }
         if let (Some(out), Some(text)) = (trajectories.as_deref_mut(), &kept.trajectory) {
             out.write_all(text.as_bytes())?;
         }

@@ -96,6 +96,18 @@ fn one_and_two_threads_write_the_same_bytes() {
     );
     // Every point's trajectory: 12 × 501 rows after the header.
     assert_eq!(text(Path::new(&traj1)).lines().count(), 1 + 12 * 501);
+    // Or a file per point, each the CSV `hydrobond simulate` writes.
+    let own = dir.join("points");
+    let own_arg = own.to_string_lossy().into_owned();
+    let (c, _) = sweep_to(&dir, "three.csv", &["--trajectory-dir", &own_arg]);
+    assert!(c.status.success(), "{}", stderr(&c));
+    let files = std::fs::read_dir(&own).expect("the directory").count();
+    assert_eq!(files, 12);
+    let first = text(&own.join("point-00000.csv"));
+    assert!(first.starts_with("t [s],SP [Pa],"), "{}", &first[..40]);
+    assert_eq!(first.lines().count(), 502);
+    let (again, _) = sweep_to(&dir, "four.csv", &["--trajectory-dir", &own_arg]);
+    assert_eq!(again.status.code(), Some(2), "{}", stderr(&again));
     assert!(stderr(&a).contains("sweep: 12 of 12 points run (0..12 of 12), 0 failed"));
 }
 
