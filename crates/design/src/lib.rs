@@ -40,6 +40,7 @@
 
 #![deny(missing_docs)]
 
+mod criteria;
 mod error;
 mod metrics;
 mod rhs;
@@ -49,6 +50,7 @@ pub mod study;
 mod summary;
 mod sweep;
 
+pub use criteria::{CriteriaError, Criterion, DesiredResponse, criterion_value};
 pub use error::SimulateError;
 pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
