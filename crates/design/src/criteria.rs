@@ -278,6 +278,20 @@ impl DesiredResponse {
         }
     }
 
+    /// The error `E = X1 − X2` at time `t` (seconds) for a predicted value `x2`: desired
+    /// minus predicted; for an envelope `0` inside the band, `lower − x2 > 0` below it and
+    /// `upper − x2 < 0` above it.
+    pub fn error(&self, t: f64, x2: f64) -> f64 {
+        let (lo, hi) = self.bounds(t);
+        if x2 < lo {
+            lo - x2
+        } else if x2 > hi {
+            hi - x2
+        } else {
+            0.0
+        }
+    }
+
     /// Parses CSV text into [`Samples`](Self::Samples): a header whose first cell is the time
     /// (`t [s]`, as [`Simulation::to_csv`](crate::Simulation::to_csv) writes it), then rows of
     /// numbers; `column` names the desired column, either as its whole header cell (`Pc [Pa]`)
@@ -681,6 +695,22 @@ const GAUSS3: [(f64, f64); 3] = [
 /// So the caller chooses an output grid fine enough for the accuracy wanted: the samples come
 /// from the solver's dense output, so more points cost interpolation, not steps.
 ///
+/// # Example
+///
+/// ```
+/// use design::{Criterion, DesiredResponse, criterion_value};
+/// // A response overshooting a unit step: E = 1, −1, 1 at t = 0, 1, 2 s, crossing zero at
+/// // 0.5 s and 1.5 s; the kinks are located, so IAE is the four triangles' area exactly.
+/// let times = [0.0, 1.0, 2.0];
+/// let x2 = [0.0, 2.0, 0.0];
+/// let step = DesiredResponse::unit_step();
+/// let iae = criterion_value(Criterion::Iae, &step, &times, &x2, 2.0)?;
+/// assert!((iae - 1.0).abs() < 1e-14);
+/// let itae = criterion_value("ItAE".parse()?, &step, &times, &x2, 2.0)?;
+/// assert!((itae - 1.0).abs() < 1e-14); // ∫ t·|E| dt, in unit·s²
+/// # Ok::<(), design::CriteriaError>(())
+/// ```
+///
 /// # Errors
 ///
 /// [`CriteriaError`]: the criterion's `K` or the desired response invalid; `times` and `x2`
@@ -1020,6 +1050,63 @@ mod tests {
         let iae = criterion_value(Criterion::Iae, &sloping, &times, &below, 3.0).unwrap();
         assert!((iae - 0.3).abs() < 1e-14, "{iae}");
         assert_eq!(sloping.bounds(1.5), (1.05, 1.25));
+    }
+
+    #[test]
+    fn error_is_desired_minus_predicted() {
+        let step = DesiredResponse::unit_step();
+        assert_eq!(step.error(1.0, 0.25), 0.75);
+        assert_eq!(step.error(1.0, 1.5), -0.5);
+        let band = DesiredResponse::Envelope {
+            lower: vec![(0.0, 0.9)],
+            upper: vec![(0.0, 1.1)],
+        };
+        assert!((band.error(0.0, 0.8) - 0.1).abs() < 1e-15);
+        assert_eq!(band.error(0.0, 1.0), 0.0);
+        assert!((band.error(0.0, 1.3) + 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn samples_and_tables_with_points_inside_output_intervals_agree() {
+        // A desired curve sampled finer than the response: its points fall inside the
+        // response's intervals, where X1 keeps its kinks.
+        let knots: Vec<(f64, f64)> = (0..=40)
+            .map(|i| {
+                let t = 0.05 * i as f64;
+                (t, (3.0 * t).sin())
+            })
+            .collect();
+        let table = DesiredResponse::Table(knots.clone());
+        let samples = DesiredResponse::Samples {
+            times: knots.iter().map(|p| p.0).collect(),
+            values: knots.iter().map(|p| p.1).collect(),
+        };
+        let times = [0.0, 0.7, 1.3, 2.0];
+        let x2 = [0.0, 0.5, 0.2, -0.3];
+        for c in ALL {
+            let a = criterion_value(c, &table, &times, &x2, 2.0).unwrap();
+            let b = criterion_value(c, &samples, &times, &x2, 2.0).unwrap();
+            assert_eq!(a, b, "{c}");
+            // The same on a grid holding every knot: the piecewise-linear E is then the same
+            // function, integrated exactly either way (IXSE/IMXSE to O(h⁶)).
+            let fine: Vec<f64> = (0..=40).map(|i| 0.05 * i as f64).collect();
+            let mut all: Vec<f64> = fine;
+            all.extend_from_slice(&times);
+            all.sort_by(f64::total_cmp);
+            all.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+            let x2_all: Vec<f64> = all
+                .iter()
+                .map(|&t| {
+                    let i = times.partition_point(|&x| x <= t).clamp(1, 3);
+                    lerp(times[i - 1], x2[i - 1], times[i], x2[i], t)
+                })
+                .collect();
+            let on_knots = criterion_value(c, &table, &all, &x2_all, 2.0).unwrap();
+            assert!(
+                (a - on_knots).abs() < 1e-9 * a.max(1.0),
+                "{c}: {a} vs {on_knots}"
+            );
+        }
     }
 
     #[test]
