@@ -42,6 +42,7 @@
 
 mod error;
 mod metrics;
+pub mod optimize;
 mod rhs;
 mod simulation;
 mod simulator;
@@ -51,6 +52,10 @@ mod sweep;
 
 pub use error::SimulateError;
 pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
+pub use optimize::{
+    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, Evaluation, HistoryEntry, Rejection,
+    Stage, Termination, Vertex,
+};
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};

@@ -91,7 +91,7 @@ mod cli;
 mod error;
 mod file;
 mod fingerprint;
-mod random;
+pub(crate) mod random;
 mod resolve;
 mod spec;
 #[cfg(test)]
