@@ -39,42 +39,52 @@ fn with_restarts(
     unreachable!()
 }
 
-/// Rosenbrock's valley on [−2, 2]² from (−1.2, 1), 20 seeds. β = 1e-8 on the spread; the
-/// tolerance is on the function value, f ≤ 1e-6 (then |x − 1|, |y − 1| ≲ 2e-3 along the
-/// valley's floor): the Complex method converges on the spread of values, not on position.
-/// In the curved valley the centroid of the other points can be worse than the worst point,
-/// so a run can end in "program failed", and a complex can flatten onto a bound and converge
-/// there; as the book advises, the search is re-run from its best point ([`with_restarts`]),
-/// at most 8 attempts.
+/// Rosenbrock's valley on [−2, 2]², from the range midpoints (0, 0) as in the book's example
+/// (§9.5), 20 seeds. β = 1e-8 on the spread; the tolerance is on the function value,
+/// f ≤ 1e-6, and on position, |x − 1| < 5e-3, |y − 1| < 1e-2 (f ≤ 1e-6 allows ≈ 2e-3 along
+/// the valley's floor): the Complex method converges on the spread of values, not on
+/// position. In the curved valley the centroid of the other points can be worse than the
+/// worst point, so a run can end in "program failed", and a complex can flatten onto a bound
+/// (every relocated coordinate is put at the same δ inside it) and converge there; as the
+/// book advises, the search is re-run from its best point ([`with_restarts`]), at most 8
+/// attempts. (From (−1.2, 1) instead, seed 10 flattens onto y = 2 at (√2, 2), on the valley's
+/// floor, and every restart from there collapses back.)
 #[test]
 fn rosenbrock_from_20_seeds() {
     let bounds = [(-2.0, 2.0), (-2.0, 2.0)];
     let mut report = Vec::new();
-    let mut missed = Vec::new();
+    let mut first = Vec::new();
     for seed in 0..20 {
         let config = ComplexConfig {
             beta: 1e-8,
             seed,
             ..ComplexConfig::default()
         };
-        let (outcome, attempts, reflections) =
-            with_restarts(&bounds, &[-1.2, 1.0], &config, 8, |p| {
-                Evaluation::Feasible(rosenbrock(p))
-            });
-        let found = outcome.termination == Termination::Converged
-            && outcome.best_value <= 1e-6
-            && (outcome.best[0] - 1.0).abs() < 5e-3
-            && (outcome.best[1] - 1.0).abs() < 1e-2;
-        if !found {
-            missed.push((seed, outcome));
-        }
-        report.push((seed, attempts, reflections, found));
+        let f = |p: &[f64]| Evaluation::Feasible(rosenbrock(p));
+        let (one, _) = minimize(&bounds, &[0.0, 0.0], &config, f).unwrap();
+        first.push((one.termination, one.reflections, one.best_value));
+        let (outcome, attempts, reflections) = with_restarts(&bounds, &[0.0, 0.0], &config, 8, f);
+        assert_eq!(outcome.termination, Termination::Converged, "seed {seed}");
+        assert!(outcome.best_value <= 1e-6, "seed {seed}: {outcome:?}");
+        assert!(
+            (outcome.best[0] - 1.0).abs() < 5e-3,
+            "seed {seed}: {outcome:?}"
+        );
+        assert!(
+            (outcome.best[1] - 1.0).abs() < 1e-2,
+            "seed {seed}: {outcome:?}"
+        );
+        report.push((seed, attempts, reflections, outcome.best_value));
     }
-    // Seed 10 flattens onto the bound y = 2 at (√2, 2), on the valley's floor, and every
-    // restart from there collapses back: the Complex method's known weakness (§9.4.3: it
-    // is "unlikely", not unable, to collapse into a sub-space).
-    assert!(missed.len() <= 1, "{missed:?}");
-    eprintln!("rosenbrock (seed, attempts, reflections, f): {report:?}");
+    // A first attempt either ends in "program failed" or has found the minimum.
+    for (seed, (termination, _, value)) in first.iter().enumerate() {
+        assert!(
+            *termination == Termination::ProgramFailed || *value <= 1e-6,
+            "seed {seed}: {termination:?} at {value}"
+        );
+    }
+    eprintln!("rosenbrock first attempts (termination, reflections, f): {first:?}");
+    eprintln!("rosenbrock (seed, attempts, reflections over all, f): {report:?}");
 }
 
 /// f = (x − 3)² + (y + 1)² on [0, 2]²: the minimum (2, 0), f = 2, on two bounds. A reflected
@@ -90,11 +100,20 @@ fn minimum_on_a_bound_from_20_seeds() {
             seed,
             ..ComplexConfig::default()
         };
-        let (outcome, attempts, reflections) =
-            with_restarts(&bounds, &[1.0, 1.0], &config, 1, |p| {
-                Evaluation::Feasible((p[0] - 3.0).powi(2) + (p[1] + 1.0).powi(2))
-            });
-        assert_eq!(attempts, 1);
+        let (outcome, history) = minimize(&bounds, &[1.0, 1.0], &config, |p| {
+            Evaluation::Feasible((p[0] - 3.0).powi(2) + (p[1] + 1.0).powi(2))
+        })
+        .unwrap();
+        // A relocated coordinate sits exactly δ·range = 2e-6 inside its bound.
+        let inset = config.delta * 2.0;
+        let relocated: Vec<_> = history.iter().filter(|e| e.relocated).collect();
+        assert!(!relocated.is_empty());
+        for e in relocated {
+            assert!(
+                e.point.iter().any(|&x| x == inset || x == 2.0 - inset),
+                "{e:?}"
+            );
+        }
         assert_eq!(outcome.termination, Termination::Converged, "seed {seed}");
         assert!(
             (outcome.best[0] - 2.0).abs() < 1e-4,
@@ -110,7 +129,7 @@ fn minimum_on_a_bound_from_20_seeds() {
                 assert!(*x >= min && *x <= max);
             }
         }
-        report.push((seed, reflections));
+        report.push((seed, outcome.reflections));
     }
     eprintln!("bound (seed, reflections): {report:?}");
 }
@@ -156,6 +175,12 @@ fn implicit_constraint_from_20_seeds() {
             .filter(|e| matches!(&e.rejection, Some(Rejection::Infeasible { constraint: Some(c) }) if c == "x + y >= 1"))
             .count();
         assert!(rejected > 0, "seed {seed}: the constraint was never met");
+        assert!(
+            history
+                .iter()
+                .any(|e| e.stage == Stage::Initial && e.moves > 0 && e.accepted),
+            "seed {seed}: no infeasible initial point was moved into the feasible region"
+        );
         report.push((seed, outcome.reflections, rejected));
     }
     eprintln!("implicit (seed, reflections, infeasible points): {report:?}");
