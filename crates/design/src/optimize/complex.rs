@@ -414,7 +414,7 @@ enum State {
 
 /// A search by Box's Complex method, driven by ask–tell: [`ask`](Complex::ask) for the points
 /// to evaluate, [`tell`](Complex::tell) their results, until it answers [`Ask::Done`]. See the
-/// [module documentation](self) for the method's steps and an example.
+/// [module documentation](crate::optimize::complex) for the method's steps and an example.
 #[derive(Debug, Clone)]
 pub struct Complex {
     bounds: Vec<(f64, f64)>,
