@@ -43,6 +43,7 @@
 mod criteria;
 mod error;
 mod metrics;
+pub mod optimize;
 mod rhs;
 mod simulation;
 mod simulator;
@@ -53,6 +54,10 @@ mod sweep;
 pub use criteria::{CriteriaError, Criterion, DesiredResponse, criterion_value};
 pub use error::SimulateError;
 pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
+pub use optimize::{
+    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, Evaluation, HistoryEntry, Rejection,
+    Stage, Termination, Vertex,
+};
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
