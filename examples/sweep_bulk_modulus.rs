@@ -41,52 +41,52 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The pump sub-system model (DR-E8.3), with `B` a parameter and `Cb = Vb/B` derived.
-pub(crate) const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/pump_subsystem.hbm");
+pub const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/pump_subsystem.hbm");
 
 /// The bulk moduli of Fig. 8.4c, in the command line's `--vary` form.
-pub(crate) const AXIS: &str = "B=1380 MPa,1035 MPa,518 MPa";
+pub const AXIS: &str = "B=1380 MPa,1035 MPa,518 MPa";
 
 /// The end time of every run: long enough for the softest oil to settle.
-pub(crate) const T_END: &str = "5 s";
+pub const T_END: &str = "5 s";
 
 /// Output points from 0 to [`T_END`] (10 ms apart).
-pub(crate) const POINTS: i64 = 501;
+pub const POINTS: i64 = 501;
 
 /// The response of interest: the system discharge pressure, a state (Pa).
-pub(crate) const OUTPUT: &str = "Pv";
+pub const OUTPUT: &str = "Pv";
 
 /// The plot's file when no path is given.
-pub(crate) const DEFAULT_PLOT: &str = "pump_bulk_modulus.svg";
+pub const DEFAULT_PLOT: &str = "pump_bulk_modulus.svg";
 
 /// The swashplate ramp of the model's input `u_sw` ends here (s): 100 ms + 200 ms.
 const RAMP_END: f64 = 0.3;
 
 /// One point of the study: a bulk modulus and how `Pv` responds.
 #[derive(Debug, Clone)]
-pub(crate) struct Row {
+pub struct Row {
     /// The bulk modulus (Pa).
-    pub(crate) b: f64,
+    pub b: f64,
     /// The line and filter capacitance it gives, `Cb = Vb/B` (m³/Pa).
-    pub(crate) cb: f64,
+    pub cb: f64,
     /// The response of `Pv` (Pa, s, %), 10–90 % rise and 2 % settling.
-    pub(crate) metrics: ResponseMetrics,
+    pub metrics: ResponseMetrics,
     /// The time constant of the tail (s): the time from the 10 % band to the 2 % band around
     /// the final value over ln 5, which is τ for a first-order lag `e^(−t/τ)`; `None` when the
     /// response is not in its 10 % band after the ramp ends or does not settle.
-    pub(crate) tau: Option<f64>,
+    pub tau: Option<f64>,
     /// `Pv` at the output times (Pa).
-    pub(crate) pv: Vec<f64>,
+    pub pv: Vec<f64>,
 }
 
 /// The study's result: the output times and one row per bulk modulus, in the axis's order.
 #[derive(Debug, Clone)]
-pub(crate) struct Outcome {
+pub struct Outcome {
     /// The swashplate angles before and after the ramp (rad), read from the model.
-    pub(crate) theta: (f64, f64),
+    pub theta: (f64, f64),
     /// The output times (s), the same for every run.
-    pub(crate) times: Vec<f64>,
+    pub times: Vec<f64>,
     /// One row per point.
-    pub(crate) rows: Vec<Row>,
+    pub rows: Vec<Row>,
 }
 
 /// The Fig. 8.4c study of `model`, before it is checked against the model: [`AXIS`] over
@@ -95,7 +95,7 @@ pub(crate) struct Outcome {
 ///
 /// # Errors
 /// A constant above that does not parse.
-pub(crate) fn spec(model: &Path) -> Result<StudySpec, StudyError> {
+pub fn spec(model: &Path) -> Result<StudySpec, StudyError> {
     let mut spec = StudySpec::new(model, Value::parse(T_END, Location::Code)?)
         .with_axis(Axis::parse_cli(AXIS)?);
     spec.points = Located::code(POINTS);
@@ -120,7 +120,7 @@ fn parameter(derived: &hydrobond::Derived, name: &str) -> Result<f64, String> {
 ///
 /// # Errors
 /// The model does not derive or compile, the study does not fit it, or a point fails.
-pub(crate) fn run(model: &Path) -> Result<Outcome, Box<dyn Error>> {
+pub fn run(model: &Path) -> Result<Outcome, Box<dyn Error>> {
     let derived = hydrobond::derive_file(model)?;
     let study = spec(model)?.resolve(&derived.state)?;
     let simulator = Simulator::new(&derived.state, &SimulatorConfig::default())?;
@@ -201,7 +201,7 @@ fn cell(value: Option<f64>, decimals: usize) -> String {
 }
 
 /// The table the example prints: a title line, the header with units, one line per point.
-pub(crate) fn table(outcome: &Outcome) -> String {
+pub fn table(outcome: &Outcome) -> String {
     let (theta_0, theta_1) = outcome.theta;
     let t_end = outcome.times.last().copied().unwrap_or_default();
     let mut out = format!(
@@ -241,7 +241,7 @@ pub(crate) fn table(outcome: &Outcome) -> String {
 ///
 /// # Errors
 /// The plot cannot be drawn (no points).
-pub(crate) fn overlay(outcome: &Outcome) -> Result<String, report::PlotError> {
+pub fn overlay(outcome: &Outcome) -> Result<String, report::PlotError> {
     let curves: Vec<(String, Vec<f64>)> = outcome
         .rows
         .iter()

@@ -34,42 +34,42 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The valve–cylinder model of Fig. 5.12d.
-pub(crate) const MODEL: &str = concat!(
+pub const MODEL: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/examples/valve_cylinder_load.hbm"
 );
 
 /// The two axes in the command line's `--vary` form: `K` slowest, `Kf` fastest.
-pub(crate) const AXES: [&str; 2] = ["K=log:5e-6..2e-5 m^2/s/Pa^0.5:4", "Kf=1..3 kN*s/m:5"];
+pub const AXES: [&str; 2] = ["K=log:5e-6..2e-5 m^2/s/Pa^0.5:4", "Kf=1..3 kN*s/m:5"];
 
 /// The end time of every run: every point's velocity and pressure settle well before it.
-pub(crate) const T_END: &str = "1 s";
+pub const T_END: &str = "1 s";
 
 /// The piston velocity (m/s) and the chamber pressure (Pa): the outputs of interest.
-pub(crate) const OUTPUTS: [&str; 2] = ["Xm_dot", "Pa"];
+pub const OUTPUTS: [&str; 2] = ["Xm_dot", "Pa"];
 
 /// One point of the grid.
 #[derive(Debug, Clone)]
-pub(crate) struct Row {
+pub struct Row {
     /// The point's index in the study (grid order: `K` slowest).
-    pub(crate) index: usize,
+    pub index: usize,
     /// The orifice coefficient (m²/(s·Pa^½)).
-    pub(crate) k: f64,
+    pub k: f64,
     /// The viscous friction (N·s/m).
-    pub(crate) kf: f64,
+    pub kf: f64,
     /// The response of the piston velocity `Xm_dot` (m/s, s, %).
-    pub(crate) velocity: ResponseMetrics,
+    pub velocity: ResponseMetrics,
     /// The response of the chamber pressure `Pa` (Pa, s, %).
-    pub(crate) pressure: ResponseMetrics,
+    pub pressure: ResponseMetrics,
 }
 
 /// The grid's points, in study order.
 #[derive(Debug, Clone)]
-pub(crate) struct Grid {
+pub struct Grid {
     /// The values of `K` (m²/(s·Pa^½)) and of `Kf` (N·s/m).
-    pub(crate) axes: (Vec<f64>, Vec<f64>),
+    pub axes: (Vec<f64>, Vec<f64>),
     /// One row per point.
-    pub(crate) rows: Vec<Row>,
+    pub rows: Vec<Row>,
 }
 
 /// The study of `model`, before it is checked against the model: the grid of [`AXES`] over
@@ -77,7 +77,7 @@ pub(crate) struct Grid {
 ///
 /// # Errors
 /// A constant above that does not parse.
-pub(crate) fn spec(model: &Path) -> Result<StudySpec, StudyError> {
+pub fn spec(model: &Path) -> Result<StudySpec, StudyError> {
     let mut spec = StudySpec::new(model, Value::parse(T_END, Location::Code)?);
     for axis in AXES {
         spec = spec.with_axis(Axis::parse_cli(axis)?);
@@ -94,7 +94,7 @@ pub(crate) fn spec(model: &Path) -> Result<StudySpec, StudyError> {
 ///
 /// # Errors
 /// The model does not derive or compile, the study does not fit it, or a point fails.
-pub(crate) fn run(model: &Path) -> Result<Grid, Box<dyn Error>> {
+pub fn run(model: &Path) -> Result<Grid, Box<dyn Error>> {
     let derived = hydrobond::derive_file(model)?;
     let study = spec(model)?.resolve(&derived.state)?;
     let simulator = Simulator::new(&derived.state, &SimulatorConfig::default())?;
@@ -154,7 +154,7 @@ pub(crate) fn run(model: &Path) -> Result<Grid, Box<dyn Error>> {
 
 /// The point whose piston velocity settles fastest into its 2 % band; `None` when none
 /// settles.
-pub(crate) fn fastest(grid: &Grid) -> Option<&Row> {
+pub fn fastest(grid: &Grid) -> Option<&Row> {
     grid.rows
         .iter()
         .filter(|r| r.velocity.settling_time.is_some())
@@ -175,7 +175,7 @@ fn at_edge(value: f64, values: &[f64]) -> bool {
 }
 
 /// The table the example prints, then the fastest point.
-pub(crate) fn table(grid: &Grid) -> String {
+pub fn table(grid: &Grid) -> String {
     let mut out = format!(
         "valve–cylinder load (Fig. 5.12d): {} × {} grid over K and Kf, spool ramp 0 → 2 mm, \
          0–1 s, one compiled model\n",

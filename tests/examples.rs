@@ -4,11 +4,11 @@
 //! is checked to be the same study and run through `hydrobond sweep`.
 
 #[path = "../examples/sweep_bulk_modulus.rs"]
-#[allow(dead_code)] // `main` and the constants only the example uses
+#[allow(dead_code, unreachable_pub)] // `main` and what only the example uses; `pub` for its rustdoc
 mod sweep_bulk_modulus;
 
 #[path = "../examples/sweep_two_parameters.rs"]
-#[allow(dead_code)]
+#[allow(dead_code, unreachable_pub)]
 mod sweep_two_parameters;
 
 use std::path::{Path, PathBuf};
