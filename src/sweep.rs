@@ -4,7 +4,7 @@
 
 use crate::Derived;
 use design::{
-    Column, RunInput, SimulateError, Simulation, Simulator, SimulatorConfig, Study, SummaryLayout,
+    Column, SimulateError, Simulation, Simulator, SimulatorConfig, Study, SummaryLayout,
     SweepObserver, SweepOptions, SweepOutcome,
 };
 use std::fmt::Write as _;
@@ -137,25 +137,17 @@ pub fn sweep(
         out.write_all(trajectory_header(simulator.columns()).as_bytes())
             .map_err(io)?;
     }
-    let indices: Vec<usize> = range.clone().collect();
-    let input = |k: usize| -> RunInput {
-        study
-            .point(k)
-            .map(|p| p.run)
-            .unwrap_or_else(|| study.run_input().clone())
-    };
     struct Kept {
         row: String,
         trajectory: Option<String>,
         own_file: Option<String>,
         overlay: Option<(String, Vec<f64>, Vec<f64>)>,
     }
-    let label = |k: usize| -> String {
-        let values = study.point(k).map(|p| p.values).unwrap_or_default();
+    let label = |values: &[f64]| -> String {
         study
             .axes()
             .iter()
-            .zip(values)
+            .zip(values.iter().copied())
             .map(|(a, v)| {
                 let unit = a.unit();
                 let sep = if unit.is_empty() { "" } else { " " };
@@ -164,9 +156,9 @@ pub fn sweep(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    let reduce = |k: usize, _run: &RunInput, result: Result<Simulation, SimulateError>| {
-        let values = study.point(k).map(|p| p.values).unwrap_or_default();
-        let (row, ok) = layout.row(k, &values, &result);
+    let reduce = |point: &design::Point, result: Result<Simulation, SimulateError>| {
+        let k = point.index;
+        let (row, ok) = layout.row(k, &point.values, &result);
         let sim = result.ok();
         let trajectory = settings
             .trajectories
@@ -177,8 +169,13 @@ pub fn sweep(
             .as_ref()
             .and_then(|_| sim.as_ref().map(Simulation::to_csv));
         let overlay = overlay_column.and_then(|c| {
-            sim.as_ref()
-                .map(|s| (label(k), s.times.clone(), s.rows().map(|r| r[c]).collect()))
+            sim.as_ref().map(|s| {
+                (
+                    label(&point.values),
+                    s.times.clone(),
+                    s.rows().map(|r| r[c]).collect(),
+                )
+            })
         });
         (
             Kept {
@@ -205,10 +202,10 @@ pub fn sweep(
         }
         Ok(())
     };
-    let outcome = design::run_points(
+    let outcome = design::run_study(
         &simulator,
-        &indices,
-        input,
+        study,
+        range.clone(),
         reduce,
         sink,
         &settings.options,

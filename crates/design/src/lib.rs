@@ -67,4 +67,6 @@ pub use study::{
     StudyErrorKind, StudySpec, Target, Value,
 };
 pub use summary::SummaryLayout;
-pub use sweep::{SweepError, SweepObserver, SweepOptions, SweepOutcome, Unobserved, run_points};
+pub use sweep::{
+    SweepError, SweepObserver, SweepOptions, SweepOutcome, Unobserved, run_points, run_study,
+};

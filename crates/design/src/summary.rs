@@ -60,6 +60,28 @@ impl SummaryLayout {
         })
     }
 
+    /// The response metrics of each output of interest in `sim`, in the layout's output order.
+    ///
+    /// # Errors
+    /// The first output whose metrics cannot be computed (a non-finite sample, say), named.
+    pub fn metrics(&self, sim: &Simulation) -> Result<Vec<ResponseMetrics>, String> {
+        self.outputs
+            .iter()
+            .map(|(name, _, column)| {
+                let values: Vec<f64> = sim.rows().map(|r| r[*column]).collect();
+                response_metrics(&sim.times, &values, &self.metrics)
+                    .map_err(|e| format!("metrics of `{name}`: {e}"))
+            })
+            .collect()
+    }
+
+    /// The outputs of interest, `(name, SI unit)`, in order.
+    pub fn outputs(&self) -> impl ExactSizeIterator<Item = (&str, &str)> + '_ {
+        self.outputs
+            .iter()
+            .map(|(n, u, _)| (n.as_str(), u.as_str()))
+    }
+
     /// The header line (with its newline): `point`, each axis `name [unit]`, `status`, each
     /// output's metrics `name.metric [unit]` (in [`ResponseMetrics::NAMES`] order), `error`.
     pub fn header(&self) -> String {
@@ -90,17 +112,9 @@ impl SummaryLayout {
         for v in axis_values {
             let _ = write!(out, ",{v}");
         }
-        let metrics: Result<Vec<ResponseMetrics>, String> = match result {
+        let metrics = match result {
             Err(e) => Err(e.to_string()),
-            Ok(sim) => self
-                .outputs
-                .iter()
-                .map(|(name, _, column)| {
-                    let values: Vec<f64> = sim.rows().map(|r| r[*column]).collect();
-                    response_metrics(&sim.times, &values, &self.metrics)
-                        .map_err(|e| format!("metrics of `{name}`: {e}"))
-                })
-                .collect(),
+            Ok(sim) => self.metrics(sim),
         };
         let n_metrics = self.outputs.len() * ResponseMetrics::NAMES.len();
         match metrics {

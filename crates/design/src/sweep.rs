@@ -5,6 +5,7 @@
 use crate::error::SimulateError;
 use crate::simulation::Simulation;
 use crate::simulator::{RunInput, Simulator};
+use crate::study::{Point, Study};
 use rayon::prelude::*;
 
 /// Watches a sweep: told how many points there are and when each finishes, asked between
@@ -77,6 +78,14 @@ pub enum SweepError<E> {
     /// The sink refused a result (an output file could not be written, say).
     #[error(transparent)]
     Sink(E),
+    /// The points asked for reach beyond the study.
+    #[error("points up to {end} asked for, but the study has {points}")]
+    Range {
+        /// The end of the range asked for.
+        end: usize,
+        /// The study's number of points.
+        points: usize,
+    },
 }
 
 /// Runs `indices` (points of a study, in order) on `simulator` in parallel: `input(k)` gives
@@ -191,4 +200,57 @@ where
         }
     }
     Ok(outcome)
+}
+
+/// [`run_points`] over the points `range` of a resolved [`Study`]: `reduce(point, result)`
+/// sees the whole [`Point`] (its index, its axis values and its run), and `sink(point index,
+/// kept)` receives the results in point order.
+///
+/// # Errors
+/// As [`run_points`]; a `range` reaching beyond the study is a [`SweepError::Range`].
+pub fn run_study<R, E>(
+    simulator: &Simulator,
+    study: &Study,
+    range: std::ops::Range<usize>,
+    reduce: impl Fn(&Point, Result<Simulation, SimulateError>) -> (R, bool) + Sync,
+    sink: impl FnMut(usize, R) -> Result<(), E>,
+    options: &SweepOptions,
+    observer: &dyn SweepObserver,
+) -> Result<SweepOutcome, SweepError<E>>
+where
+    R: Send,
+{
+    if range.end > study.len() {
+        return Err(SweepError::Range {
+            end: range.end,
+            points: study.len(),
+        });
+    }
+    let indices: Vec<usize> = range.collect();
+    // Every index is below `study.len()`, so `point` always gives one; the default input is
+    // never run (it would only be reached through a bug here).
+    run_points(
+        simulator,
+        &indices,
+        |k| {
+            study
+                .point(k)
+                .map(|p| p.run)
+                .unwrap_or_else(|| study.run_input().clone())
+        },
+        |k, _, result| match study.point(k) {
+            Some(point) => reduce(&point, result),
+            None => reduce(
+                &Point {
+                    index: k,
+                    values: Vec::new(),
+                    run: study.run_input().clone(),
+                },
+                result,
+            ),
+        },
+        sink,
+        options,
+        observer,
+    )
 }
