@@ -35,6 +35,19 @@ pub enum SimulateError {
         /// The value given or computed.
         value: f64,
     },
+    /// An output variable became NaN or infinite although the states stayed finite (a law such
+    /// as `Ql = sqrt(P - 2*Ps)` on a variable that is not a state): the run is not trusted.
+    #[error(
+        "output `{name}` is {value} at t = {t:e} s (the states are finite there); the law that gives it is undefined at that point"
+    )]
+    NonFiniteOutput {
+        /// The variable.
+        name: String,
+        /// The first output time at which it is not finite, in seconds.
+        t: f64,
+        /// The value (NaN or ±inf).
+        value: f64,
+    },
     /// The run's settings are unusable (end time, number of points).
     #[error("{0}")]
     Config(String),

@@ -341,6 +341,13 @@ impl Simulator {
             .zip(values.chunks_exact_mut(m.max(1)))
         {
             rhs.outputs(t, x, y).map_err(SimulateError::Evaluate)?;
+            if let Some((i, &value)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(SimulateError::NonFiniteOutput {
+                    name: self.columns[i].name.clone(),
+                    t,
+                    value,
+                });
+            }
         }
         Ok(Simulation {
             times: trajectory.times.clone(),

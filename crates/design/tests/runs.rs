@@ -139,3 +139,31 @@ fn the_compiled_models_error_survives_the_solver() {
         "{e}"
     );
 }
+
+/// An output that turns NaN while the states stay finite stops the run with its name and
+/// time, instead of a column of NaN (issue 13: silent NaN).
+#[test]
+fn a_non_finite_output_is_an_error_naming_the_variable_and_time() {
+    // An RC lag (the state Pc), and beside it a flow source ramping from −1 to 1 m³/s through
+    // a square-root law: its effort Ex = Kx·√Qx is an output, read by no state, and NaN while
+    // the flow is negative (t < 0.5 s).
+    let text = "param R = 2 Pa*s/m^3\nparam Cv = 0.5 m^3/Pa\nparam P0 = 1 Pa\n\
+                param Kx = 1 Pa*s^0.5/m^1.5\n\
+                input q_in = ramp(at: 0 s, over: 1 s, from: -1 m^3/s, to: 1 m^3/s)\n\
+                Se Ps effort = P0\nR Rl Pr = R*Q\nC Cl C = Cv\n\
+                Sf S2 flow = q_in\nR Rx Ex = Kx*sqrt(Qx)\n\
+                bond Ps -> 1:J [b1: P / Q] -> Rl [b2: Pr / Q]\nbond J -> Cl [b3: Pc / Q]\n\
+                bond S2 -> Rx [b4: Ex / Qx]\n";
+    let state = common::state_model(text);
+    let simulator = Simulator::new(&state, &SimulatorConfig::default()).expect("compiles");
+    let e = simulator.run(&RunInput::new(1.0)).map(|_| ()).unwrap_err();
+    let SimulateError::NonFiniteOutput { name, t, value } = &e else {
+        panic!("{e}")
+    };
+    assert_eq!((name.as_str(), *t), ("Ex", 0.0));
+    assert!(value.is_nan());
+    assert!(
+        e.to_string().starts_with("output `Ex` is NaN at t = 0e0 s"),
+        "{e}"
+    );
+}
