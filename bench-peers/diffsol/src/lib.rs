@@ -18,6 +18,8 @@
 
 use std::cell::{Cell, RefCell};
 
+pub mod sweep;
+
 use codegen::{Backend, CompiledModel, ModelConfig, Workspace};
 use diffsol::{
     DenseMatrix, MatrixCommon, NalgebraLU, NalgebraMat, OdeBuilder, OdeSolverMethod,
@@ -370,14 +372,16 @@ pub fn prepare<'a, E: Equations>(
             Prepared {
                 run: Box::new(move || {
                     eq.counters().reset();
-                    let solved = eq.hydrobond_solve(setup, solver, &config).unwrap_or_else(|| {
-                        let rhs = AsRhs {
-                            eq,
-                            p: &setup.p,
-                            stops: &setup.stops,
-                        };
-                        solve::solve(&rhs, &setup.x0, &setup.grid, solver, &config)
-                    });
+                    let solved = eq
+                        .hydrobond_solve(setup, solver, &config)
+                        .unwrap_or_else(|| {
+                            let rhs = AsRhs {
+                                eq,
+                                p: &setup.p,
+                                stops: &setup.stops,
+                            };
+                            solve::solve(&rhs, &setup.x0, &setup.grid, solver, &config)
+                        });
                     let traj = solved.unwrap_or_else(|e| panic!("{}: {e}", method.name()));
                     debug_assert_eq!(traj.stats.rhs_calls, eq.counters().rhs.get());
                     Run {
