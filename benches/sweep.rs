@@ -23,6 +23,10 @@
 //!   speedup(2 processes) = t1 / tp, and their ratio tp / t2 against the target (≥ 0.90 of
 //!   what two independent processes get from this machine).
 //!
+//! `cargo bench --bench sweep -- --scaling-only` skips criterion; `--diagnose` compares
+//! `run_points` (default chunk, one chunk) with plain `std::thread`s on the one simulator;
+//! `--profile THREADS [SECONDS]` runs the full sweep again and again (for `perf record`).
+//!
 //! Every simulator uses `SimulatorConfig::default()`, as the CLI does (the fused Dormand–Prince
 //! stages after 10⁵ RHS evaluations: from the second point of a warm sweep on).
 
@@ -288,6 +292,108 @@ fn scaling(rounds: usize) {
     );
 }
 
+/// `--profile THREADS [SECONDS]`: the full sweep on `THREADS` threads, again and again for
+/// about `SECONDS` (default 10), for `perf record`; prints the time per point.
+fn profile(threads: usize, seconds: f64) {
+    let sweep = Sweep::new();
+    let all: Vec<usize> = (0..FULL).collect();
+    sweep.run(&all[..1_000], threads);
+    let (start, mut sweeps) = (Instant::now(), 0);
+    while start.elapsed().as_secs_f64() < seconds {
+        black_box(sweep.run(&all, threads));
+        sweeps += 1;
+    }
+    let t = start.elapsed().as_secs_f64() / sweeps as f64;
+    println!(
+        "{sweeps} sweeps of {FULL} points on {threads} threads: {t:.3} s each, {:.0} points/s",
+        FULL as f64 / t
+    );
+}
+
+/// `--diagnose`: where the 2-thread sweep loses against two processes. The full sweep on 2
+/// threads through `run_points` with its default chunk (256 points) and with one chunk of all
+/// points, and on two plain `std::thread`s sharing the one simulator (each running every
+/// second point through `Simulator::run` and `SummaryLayout::row`, no rayon), and on one
+/// thread; interleaved, best of `rounds`.
+fn diagnose(rounds: usize) {
+    let sweep = Sweep::new();
+    let all: Vec<usize> = (0..FULL).collect();
+    sweep.run(&all[..1_000], 2);
+    let plain_threads = |n: usize| {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..n)
+                .map(|j| {
+                    let sweep = &sweep;
+                    scope.spawn(move || {
+                        let mut bytes = 0;
+                        for k in share(j, n) {
+                            let point = sweep.study.point(k).expect("a point");
+                            let result = sweep.simulator.run(&point.run);
+                            bytes += black_box(sweep.layout.row(k, &point.values, &result).0).len();
+                        }
+                        bytes
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("the thread runs"))
+                .sum::<usize>()
+        })
+    };
+    let chunked = |chunk: usize| {
+        let study = &sweep.study;
+        run_points(
+            &sweep.simulator,
+            &all,
+            |k| study.point(k).expect("a point of the study").run,
+            |k, _run, result| {
+                let values = study.point(k).map(|p| p.values).unwrap_or_default();
+                sweep.layout.row(k, &values, &result)
+            },
+            |_k, row: String| {
+                black_box(row);
+                Ok::<(), std::convert::Infallible>(())
+            },
+            &SweepOptions {
+                threads: Some(2),
+                chunk,
+            },
+            &design::Unobserved,
+        )
+        .expect("the sweep runs");
+    };
+    let labels = [
+        "run_points, 1 thread",
+        "run_points, 2 threads, chunk 256 (default)",
+        "run_points, 2 threads, one chunk of 10^4",
+        "1 std::thread, Simulator::run + row",
+        "2 std::threads sharing the simulator",
+    ];
+    let mut best = [f64::INFINITY; 5];
+    for _ in 0..rounds {
+        for (which, b) in best.iter_mut().enumerate() {
+            let start = Instant::now();
+            match which {
+                0 => drop(sweep.run(&all, 1)),
+                1 => chunked(256),
+                2 => chunked(FULL),
+                3 => drop(plain_threads(1)),
+                _ => drop(plain_threads(2)),
+            }
+            *b = b.min(start.elapsed().as_secs_f64());
+        }
+    }
+    println!("diagnosis, {FULL} points, interleaved best of {rounds}:");
+    for (label, t) in labels.iter().zip(best) {
+        println!(
+            "  {label:<44} {t:.3} s  {:>8.0} points/s  speedup over 1 thread {:.2}×",
+            FULL as f64 / t,
+            best[0] / t
+        );
+    }
+}
+
 criterion_group!(benches, sweep);
 
 fn main() {
@@ -301,11 +407,27 @@ fn main() {
         worker(arg(1), arg(2));
         return;
     }
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    if let Some(i) = args.iter().position(|a| a == "--profile") {
+        let threads = args.get(i + 1).and_then(|a| a.parse().ok());
+        let seconds = args.get(i + 2).and_then(|a| a.parse().ok()).unwrap_or(10.0);
+        profile(threads.expect("--profile THREADS [SECONDS]"), seconds);
+        return;
+    }
+    if args.iter().any(|a| a == "--diagnose") {
+        diagnose(5);
+        return;
+    }
+    let scaling_only = args.iter().any(|a| a == "--scaling-only");
+    if !scaling_only {
+        benches();
+        Criterion::default().configure_from_args().final_summary();
+    }
     // With a filter (`cargo bench --bench sweep -- threads_1`) or `--list`, only criterion's
     // part runs.
-    let plain = args.iter().skip(1).all(|a| a == "--bench");
+    let plain = args
+        .iter()
+        .skip(1)
+        .all(|a| a == "--bench" || a == "--scaling-only");
     if plain {
         let rounds = std::env::var("SWEEP_ROUNDS")
             .ok()
