@@ -55,7 +55,12 @@ fn main() {
     let all: Vec<usize> = (0..FULL).collect();
 
     // Checking runs (also the warm-up: hydrobond's fused stages are compiled here).
-    let hb = setup.hydrobond(&all, 2, true);
+    let hb = setup.hydrobond(&all, 2, false, true);
+    let hb_states = setup.hydrobond(&all, 2, true, true);
+    assert_eq!(
+        hb.rows, hb_states.rows,
+        "the same rows with fewer outputs computed"
+    );
     let ds = setup.diffsol(&pools[0], &all, true);
     assert_eq!((hb.failed, ds.failed), (0, 0), "every point succeeds");
     assert_eq!(hb.rows.len(), ds.rows.len());
@@ -78,16 +83,17 @@ fn main() {
         max_rel_difference(&ds, &hb, &[6, 14]),
     );
 
-    // hydrobond 2 threads, diffsol 2 threads, hydrobond 1 thread, diffsol 1 thread, …
-    let mut best = [f64::INFINITY; 4];
+    // hydrobond 2 threads, diffsol 2 threads, hydrobond 1 thread, diffsol 1 thread,
+    // hydrobond (states only) 2 threads, …
+    let mut best = [f64::INFINITY; 5];
     for _ in 0..rounds {
         for (which, b) in best.iter_mut().enumerate() {
-            let threads = if which < 2 { 2 } else { 1 };
+            let threads = if which < 2 || which == 4 { 2 } else { 1 };
             let start = Instant::now();
-            let r = if which % 2 == 0 {
-                setup.hydrobond(&all, threads, false)
-            } else {
-                setup.diffsol(&pools[which / 2], &all, false)
+            let r = match which {
+                4 => setup.hydrobond(&all, threads, true, false),
+                0 | 2 => setup.hydrobond(&all, threads, false, false),
+                _ => setup.diffsol(&pools[which / 2], &all, false),
             };
             *b = b.min(start.elapsed().as_secs_f64());
             assert_eq!(r.failed, 0);
@@ -100,9 +106,10 @@ fn main() {
         ("diffsol Tsit45 + rayon, 2 threads", best[1]),
         ("hydrobond run_points, 1 thread", best[2]),
         ("diffsol Tsit45 + rayon, 1 thread", best[3]),
+        ("hydrobond, outputs = states, 2 threads", best[4]),
     ] {
         println!(
-            "  {label:<36} {t:>7.3} s  {:>8.0} points/s  {:>6.1} µs/point·thread",
+            "  {label:<40} {t:>7.3} s  {:>8.0} points/s  {:>6.1} µs/point·thread",
             rate(t),
             t * 1e6 / FULL as f64
                 * if label.contains("2 threads") {
@@ -120,5 +127,9 @@ fn main() {
         best[3] / best[2],
         best[2] / best[0],
         best[3] / best[1],
+    );
+    println!(
+        "with only the two states computed on the grid (ModelConfig::outputs): diffsol / hydrobond = {:.2}× on 2 threads",
+        best[1] / best[4]
     );
 }

@@ -75,6 +75,12 @@ pub struct SweepSetup {
     pub study: Study,
     /// The summary's columns (the two states' metrics).
     pub layout: SummaryLayout,
+    /// The same model compiled with only the two states as outputs
+    /// (`ModelConfig::outputs`): what a run computes on the grid is then just what the
+    /// summary reads.
+    pub states_only: Simulator,
+    /// Its layout (the same columns).
+    pub states_only_layout: SummaryLayout,
     /// Column of each state in a `Simulation` (diffsol's row reads the states directly).
     n_states: usize,
     /// Index in the user parameters of each axis's parameter.
@@ -106,14 +112,29 @@ impl SweepSetup {
         let simulator =
             Simulator::new(&state, &SimulatorConfig::default()).expect("model compiles");
         let study = study(&state);
-        let axes = study
-            .axes()
-            .iter()
-            .map(|a| (a.target.name().to_string(), a.unit()))
-            .collect();
+        let axes = layout_axes(&study);
         let outputs: Vec<String> = state.states.iter().map(|s| s.name.clone()).collect();
         let layout = SummaryLayout::new(&simulator, axes, &outputs, MetricsConfig::default())
             .expect("the states are outputs");
+        let states_only = Simulator::new(
+            &state,
+            &SimulatorConfig {
+                model: codegen::ModelConfig {
+                    outputs: Some(outputs.clone()),
+                    ..codegen::ModelConfig::default()
+                },
+                ..SimulatorConfig::default()
+            },
+        )
+        .expect("model compiles");
+        let states_only_layout = SummaryLayout::new(
+            &states_only,
+            layout_axes(&study),
+            &outputs,
+            MetricsConfig::default(),
+        )
+        .expect("the states are outputs");
+        assert_eq!(states_only_layout.header(), layout.header());
         let model = simulator.model();
         let axis_parameters = study
             .axes()
@@ -129,22 +150,36 @@ impl SweepSetup {
             simulator,
             study,
             layout,
+            states_only,
+            states_only_layout,
             axis_parameters,
         }
     }
 
-    /// hydrobond: `run_points` over `indices` on `threads` threads, summary rows only.
-    pub fn hydrobond(&self, indices: &[usize], threads: usize, keep: bool) -> SweepResult {
+    /// hydrobond: `run_points` over `indices` on `threads` threads, summary rows only
+    /// (`states_only`: on the simulator that computes only the two states on the grid).
+    pub fn hydrobond(
+        &self,
+        indices: &[usize],
+        threads: usize,
+        states_only: bool,
+        keep: bool,
+    ) -> SweepResult {
         let study = &self.study;
+        let (simulator, layout) = if states_only {
+            (&self.states_only, &self.states_only_layout)
+        } else {
+            (&self.simulator, &self.layout)
+        };
         let mut result = SweepResult::default();
         let outcome = run_points(
-            &self.simulator,
+            simulator,
             indices,
             |k| study.point(k).expect("a point of the study").run,
             |k, _run, sim| {
                 let calls = sim.as_ref().map_or(0, |s| s.trajectory.stats.rhs_calls);
                 let values = study.point(k).map(|p| p.values).unwrap_or_default();
-                let (row, ok) = self.layout.row(k, &values, &sim);
+                let (row, ok) = layout.row(k, &values, &sim);
                 ((row, calls), ok)
             },
             |_k, (row, calls): (String, u64)| {
@@ -229,7 +264,7 @@ impl SweepSetup {
                             .initial_state(p_all, &mut x0.borrow_mut(), ws)
                             .expect("initial state");
                         model.stop_times(p_all, stops, ws).expect("stop times");
-                        let ctx = problem.context().clone();
+                        let ctx = *problem.context();
                         problem
                             .eqn_mut()
                             .set_params(&NalgebraVec::from_slice(p_all, ctx));
@@ -290,6 +325,15 @@ impl Default for SweepSetup {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// The summary's axis columns: each axis's name and SI unit.
+fn layout_axes(study: &Study) -> Vec<(String, String)> {
+    study
+        .axes()
+        .iter()
+        .map(|a| (a.target.name().to_string(), a.unit()))
+        .collect()
 }
 
 /// The row `SummaryLayout::row` writes, from states on the grid (row-major, `n` per time):
