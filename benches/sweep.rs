@@ -231,6 +231,49 @@ fn worker(j: usize, n: usize) {
     }
 }
 
+/// CPU seconds the whole machine has spent busy (all cores, from `/proc/stat`), and this process
+/// with its waited-for children (from `/proc/self/stat`); `None` off Linux. Their difference over
+/// a measurement is what other processes took from it.
+fn cpu_seconds() -> Option<(f64, f64)> {
+    let tick = 100.0; // USER_HZ: 100 on Linux, whatever the kernel's HZ
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu: Vec<f64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    // user nice system idle iowait irq softirq steal: busy is all but idle and iowait.
+    let busy = cpu.iter().take(8).sum::<f64>() - cpu.get(3)? - cpu.get(4)?;
+    let own = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command's closing parenthesis: utime, stime, cutime, cstime are 14–17.
+    let fields: Vec<f64> = own
+        .rsplit_once(')')?
+        .1
+        .split_whitespace()
+        .skip(11)
+        .take(4)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    Some((busy / tick, fields.iter().sum::<f64>() / tick))
+}
+
+/// The share of the machine (`cores` cores over `wall` seconds) that other processes used
+/// between two [`cpu_seconds`] readings, as a sentence for the report.
+fn others(before: Option<(f64, f64)>, after: Option<(f64, f64)>, wall: f64, cores: f64) -> String {
+    match (before, after) {
+        (Some((b0, o0)), Some((b1, o1))) => {
+            let other = ((b1 - b0) - (o1 - o0)).max(0.0);
+            format!(
+                "other processes (and steal time) used {other:.1} CPU-s meanwhile, {:.0} % of the machine (0 % is a quiet run)",
+                100.0 * other / (cores * wall)
+            )
+        }
+        _ => "the load from other processes is not known here (no /proc)".to_string(),
+    }
+}
+
 /// The full 10⁴-point sweep on 1 thread, on 2 threads, and as two single-thread processes side
 /// by side, interleaved, best of `rounds`; printed with points per second and the scaling.
 fn scaling(rounds: usize) {
@@ -238,6 +281,7 @@ fn scaling(rounds: usize) {
     let all: Vec<usize> = (0..FULL).collect();
     sweep.run(&all[..1_000], 2);
     let mut workers = [Worker::spawn(0, 2), Worker::spawn(1, 2)];
+    let (started, cpu_before) = (Instant::now(), cpu_seconds());
     let mut best = [f64::INFINITY; 3];
     let mut own = [f64::INFINITY; 2];
     let mut bytes = 0;
@@ -258,6 +302,12 @@ fn scaling(rounds: usize) {
         }
     }
     drop(workers);
+    let load = others(
+        cpu_before,
+        cpu_seconds(),
+        started.elapsed().as_secs_f64(),
+        2.0,
+    );
     let [t1, t2, tp] = best;
     let rate = |t: f64| FULL as f64 / t;
     println!(
@@ -290,6 +340,7 @@ fn scaling(rounds: usize) {
          threads / processes = {ratio:.3} (target ≥ 0.90: {})",
         if ratio >= 0.90 { "met" } else { "missed" }
     );
+    println!("  {load}");
 }
 
 /// `--profile THREADS [SECONDS]`: the full sweep on `THREADS` threads, again and again for

@@ -37,6 +37,49 @@ fn max_rel_difference(a: &SweepResult, b: &SweepResult, columns: &[usize]) -> f6
         .fold(0.0, f64::max)
 }
 
+/// CPU seconds the whole machine has spent busy (all cores, from `/proc/stat`), and this process
+/// with its waited-for children (from `/proc/self/stat`); `None` off Linux. Their difference over
+/// a measurement is what other processes took from it.
+fn cpu_seconds() -> Option<(f64, f64)> {
+    let tick = 100.0; // USER_HZ: 100 on Linux, whatever the kernel's HZ
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu: Vec<f64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    // user nice system idle iowait irq softirq steal: busy is all but idle and iowait.
+    let busy = cpu.iter().take(8).sum::<f64>() - cpu.get(3)? - cpu.get(4)?;
+    let own = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command's closing parenthesis: utime, stime, cutime, cstime are 14–17.
+    let fields: Vec<f64> = own
+        .rsplit_once(')')?
+        .1
+        .split_whitespace()
+        .skip(11)
+        .take(4)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    Some((busy / tick, fields.iter().sum::<f64>() / tick))
+}
+
+/// The share of the machine (`cores` cores over `wall` seconds) that other processes used
+/// between two [`cpu_seconds`] readings, as a sentence for the report.
+fn others(before: Option<(f64, f64)>, after: Option<(f64, f64)>, wall: f64, cores: f64) -> String {
+    match (before, after) {
+        (Some((b0, o0)), Some((b1, o1))) => {
+            let other = ((b1 - b0) - (o1 - o0)).max(0.0);
+            format!(
+                "other processes (and steal time) used {other:.1} CPU-s meanwhile, {:.0} % of the machine (0 % is a quiet run)",
+                100.0 * other / (cores * wall)
+            )
+        }
+        _ => "the load from other processes is not known here (no /proc)".to_string(),
+    }
+}
+
 fn main() {
     let rounds: usize = std::env::var("SWEEP_ROUNDS")
         .ok()
@@ -83,6 +126,7 @@ fn main() {
         max_rel_difference(&ds, &hb, &[6, 14]),
     );
 
+    let (started, cpu_before) = (Instant::now(), cpu_seconds());
     // hydrobond 2 threads, diffsol 2 threads, hydrobond 1 thread, diffsol 1 thread,
     // hydrobond (states only) 2 threads, …
     let mut best = [f64::INFINITY; 5];
@@ -99,8 +143,14 @@ fn main() {
             assert_eq!(r.failed, 0);
         }
     }
+    let load = others(
+        cpu_before,
+        cpu_seconds(),
+        started.elapsed().as_secs_f64(),
+        2.0,
+    );
     let rate = |t: f64| FULL as f64 / t;
-    println!("interleaved best of {rounds} rounds:");
+    println!("interleaved best of {rounds} rounds ({load}):");
     for (label, t) in [
         ("hydrobond run_points, 2 threads", best[0]),
         ("diffsol Tsit45 + rayon, 2 threads", best[1]),
