@@ -436,6 +436,33 @@ fn diagnose(rounds: usize) {
         }
     }
     println!("diagnosis, {FULL} points, interleaved best of {rounds}:");
+    // Ten sweeps of 10³ points on 2 threads, back to back, and with a 50 ms pause before each
+    // (not timed): each `run_points` builds its own pool, and the last pool's threads may still
+    // be running when the next one starts.
+    let thousand: Vec<usize> = (0..FULL).step_by(10).collect();
+    let mut pairs = [f64::INFINITY; 2];
+    for _ in 0..rounds {
+        for (pause, b) in [false, true].into_iter().zip(&mut pairs) {
+            let mut total = 0.0;
+            for _ in 0..10 {
+                if pause {
+                    std::thread::sleep(Duration::from_millis(50));
+                }
+                let start = Instant::now();
+                sweep.run(&thousand, 2);
+                total += start.elapsed().as_secs_f64();
+            }
+            *b = b.min(total / 10.0);
+        }
+    }
+    println!(
+        "  10 sweeps of 10^3 points, 2 threads: back to back {:.1} ms each ({:.0} points/s), \
+         after a 50 ms pause {:.1} ms each ({:.0} points/s)",
+        pairs[0] * 1e3,
+        1e3 / pairs[0],
+        pairs[1] * 1e3,
+        1e3 / pairs[1]
+    );
     for (label, t) in labels.iter().zip(best) {
         println!(
             "  {label:<44} {t:.3} s  {:>8.0} points/s  speedup over 1 thread {:.2}×",
