@@ -55,8 +55,9 @@ pub use criteria::{CriteriaError, Criterion, DesiredResponse, criterion_value};
 pub use error::SimulateError;
 pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
 pub use optimize::{
-    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, Evaluation, HistoryEntry, Rejection,
-    Stage, Termination, Vertex,
+    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, ComplexRf, ComplexRfConfig,
+    Evaluation, GoldenSection, GoldenSectionConfig, HistoryEntry, Method, NelderMead,
+    NelderMeadConfig, Outcome, Rejection, Search, SearchError, Stage, Termination, Vertex,
 };
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};

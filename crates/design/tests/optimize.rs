@@ -5,7 +5,7 @@
 mod common;
 
 use design::optimize::{
-    ComplexConfig, Parameter, ResponseObjective, Termination, optimize_response,
+    ComplexConfig, Method, Parameter, ResponseObjective, Termination, optimize_response,
 };
 use design::{Criterion, DesiredResponse, RunInput, Simulator, SimulatorConfig};
 
@@ -50,11 +50,11 @@ fn the_piston_velocity_is_fitted_to_a_trapezoid_under_a_pressure_limit() {
         (peak > p_limit).then(|| format!("peak Pa = {peak:.4e} Pa > {p_limit:.1e} Pa"))
     };
     let start = [1.25e-5, 2e3];
-    let config = ComplexConfig {
+    let method = Method::Complex(ComplexConfig {
         beta: 1e-9,
         seed: 3,
         ..ComplexConfig::default()
-    };
+    });
     let (outcome, history) = optimize_response(
         &simulator,
         &base,
@@ -62,7 +62,7 @@ fn the_piston_velocity_is_fitted_to_a_trapezoid_under_a_pressure_limit() {
         &start,
         &objective,
         Some(&limit),
-        &config,
+        &method,
     )
     .expect("the optimisation runs");
     println!(
@@ -120,7 +120,7 @@ fn a_bad_objective_is_an_error_not_a_failing_trial() {
         name: "K".into(),
         bounds: (5e-6, 2e-5),
     }];
-    let config = ComplexConfig::default();
+    let method = Method::default();
     let run = |parameters: &[Parameter], objective: &ResponseObjective| {
         optimize_response(
             &simulator,
@@ -129,7 +129,7 @@ fn a_bad_objective_is_an_error_not_a_failing_trial() {
             &[1e-5],
             objective,
             None,
-            &config,
+            &method,
         )
         .map(|_| ())
         .unwrap_err()

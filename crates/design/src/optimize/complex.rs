@@ -11,7 +11,7 @@
 //!    the caller's feasible start point, and `σ − 1` points drawn uniformly within the explicit
 //!    bounds from [`ComplexConfig::seed`]. They are asked for together, so the caller may
 //!    evaluate them in parallel. The start point must be told feasible with a value (else
-//!    [`ComplexError::InfeasibleStart`] / [`ComplexError::StartFailed`]).
+//!    [`SearchError::InfeasibleStart`] / [`SearchError::StartFailed`]).
 //! 2. **Implicit constraints** (functional constraints, told by the caller as
 //!    [`Evaluation::Infeasible`]): an infeasible point is moved half-way towards the centroid
 //!    of the remaining points (for the initial complex: the feasible points accepted so far)
@@ -72,7 +72,7 @@
 //! assert_eq!(outcome.termination, Termination::Converged);
 //! assert!((outcome.best[0] - 2.0).abs() < 1e-3 && outcome.best[1].abs() < 1e-3);
 //! assert_eq!(complex.history().len(), outcome.evaluations);
-//! # Ok::<(), design::optimize::ComplexError>(())
+//! # Ok::<(), design::optimize::SearchError>(())
 //! ```
 
 use crate::study::random::{draw, unit};
@@ -167,7 +167,7 @@ pub enum Ask {
     /// trial point at a time.
     Evaluate(Vec<Vec<f64>>),
     /// The search has ended.
-    Done(ComplexOutcome),
+    Done(Outcome),
 }
 
 /// Why the search ended.
@@ -191,9 +191,10 @@ pub struct Vertex {
     pub value: Option<f64>,
 }
 
-/// The end of a search.
+/// The end of a search: of the Complex, and of every other search behind
+/// [`Search`](super::Search) (their docs say what "complex" and "reflection" mean for them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ComplexOutcome {
+pub struct Outcome {
     /// Why it ended.
     pub termination: Termination,
     /// The best point of the final complex (lowest value; the first of equals).
@@ -223,6 +224,24 @@ pub enum Stage {
     ReflectWorst,
     /// A reflection of the second-worst point, after the worst gave repeaters down to θ.
     ReflectSecondWorst,
+    /// Complex-RFP: a reflection of another of the worst points in the same batch (the slot
+    /// says which point).
+    Reflect,
+    /// Complex-RF: a retraction of a reflected point that is still the worst, towards the
+    /// centroid and the best point.
+    Retract,
+    /// Nelder–Mead: an expansion beyond the reflected point.
+    Expand,
+    /// Nelder–Mead: a contraction between the centroid and the reflected point.
+    ContractOutside,
+    /// Nelder–Mead: a contraction between the centroid and the worst point.
+    ContractInside,
+    /// Nelder–Mead: a vertex moved half-way towards the best vertex.
+    Shrink,
+    /// Golden section: a point of the coarse scan over the range.
+    Scan,
+    /// Golden section: an interior point of the shrinking bracket.
+    Section,
 }
 
 /// Why an evaluated point did not join the complex.
@@ -235,6 +254,10 @@ pub enum Rejection {
     },
     /// The trial point was again the worst of the complex (or its evaluation failed).
     Repeater,
+    /// A point evaluated ahead in a parallel batch and not needed (Complex-RFP: a later
+    /// retraction of a chain whose earlier step already succeeded; Nelder–Mead: a rejected
+    /// expansion or contraction).
+    Superseded,
 }
 
 /// One evaluation, in the order told: what the CLI writes as CSV.
@@ -266,11 +289,18 @@ pub struct HistoryEntry {
     pub rejection: Option<Rejection>,
 }
 
-/// Bad input to [`Complex::new`] or [`Complex::tell`].
+/// The Complex's name for [`Outcome`], kept for callers written before the other searches.
+pub type ComplexOutcome = Outcome;
+
+/// The Complex's name for [`SearchError`], kept for callers written before the other searches.
+pub type ComplexError = SearchError;
+
+/// Bad input to a search: [`Complex::new`], [`Complex::tell`], the other searches'
+/// constructors and `tell`s, and [`Method::build`](super::Method::build).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ComplexError {
+pub enum SearchError {
     /// No parameters.
-    #[error("the Complex method needs at least one parameter")]
+    #[error("a search needs at least one parameter")]
     NoParameters,
     /// The start point and the bounds have different lengths.
     #[error("{bounds} bounds but a start point of {start} values")]
@@ -339,7 +369,7 @@ pub enum ComplexError {
         requirement: &'static str,
     },
     /// The start point was told infeasible.
-    #[error("the start point violates {}: the Complex method needs a feasible start point",
+    #[error("the start point violates {}: a search needs a feasible start point",
         constraint.as_deref().map_or_else(|| "an implicit constraint".to_owned(), |c| format!("the constraint `{c}`")))]
     InfeasibleStart {
         /// The violated constraint's name, if told.
@@ -362,10 +392,36 @@ pub enum ComplexError {
     /// Results told after the search ended.
     #[error("the search has ended: nothing was asked for")]
     NotAsked,
+    /// A one-parameter search was given another number of parameters.
+    #[error("{method} searches one parameter, but {n} were given")]
+    OneParameterOnly {
+        /// The search's name.
+        method: &'static str,
+        /// The number of parameters given.
+        n: usize,
+    },
+    /// A method name that does not exist.
+    #[error("no search method `{name}` (methods: {known})")]
+    UnknownMethod {
+        /// The name given.
+        name: String,
+        /// The known names.
+        known: String,
+    },
+    /// A setting that the chosen method does not take.
+    #[error("{method} does not take `{field}`: {hint}")]
+    NotForMethod {
+        /// The method's name.
+        method: &'static str,
+        /// The setting's name.
+        field: &'static str,
+        /// What to do instead.
+        hint: &'static str,
+    },
 }
 
 /// A told result, normalised: NaN or infinite values become failures.
-enum Told {
+pub(crate) enum Told {
     Value(f64),
     Infeasible(Option<String>),
     Failed(String),
@@ -378,6 +434,30 @@ impl From<Evaluation> for Told {
             Evaluation::Feasible(v) => Told::Failed(format!("the criterion is {v}")),
             Evaluation::Infeasible { constraint } => Told::Infeasible(constraint),
             Evaluation::Failed(reason) => Told::Failed(reason),
+        }
+    }
+}
+
+impl Told {
+    /// The error if this is the start point's result and not a value: every search needs a
+    /// feasible start point.
+    pub(crate) fn start_error(&self) -> Option<SearchError> {
+        match self {
+            Told::Value(_) => None,
+            Told::Infeasible(constraint) => Some(SearchError::InfeasibleStart {
+                constraint: constraint.clone(),
+            }),
+            Told::Failed(reason) => Some(SearchError::StartFailed {
+                reason: reason.clone(),
+            }),
+        }
+    }
+
+    /// The value a search ranks the point by: `+∞` (the worst) unless it has a value.
+    pub(crate) fn value(&self) -> f64 {
+        match self {
+            Told::Value(v) => *v,
+            _ => f64::INFINITY,
         }
     }
 }
@@ -409,7 +489,7 @@ struct Trial {
 enum State {
     Initial(Vec<Pending>),
     Trial(Trial),
-    Done(ComplexOutcome),
+    Done(Outcome),
 }
 
 /// A search by Box's Complex method, driven by ask–tell: [`ask`](Complex::ask) for the points
@@ -438,7 +518,7 @@ impl Complex {
     ///
     /// # Errors
     ///
-    /// [`ComplexError`] for no parameters, bounds and start of different lengths, non-finite
+    /// [`SearchError`] for no parameters, bounds and start of different lengths, non-finite
     /// or empty bounds (`min ≥ max`), a non-finite start value or one outside its bounds,
     /// σ < n + 1, or a tuning parameter out of its range (naming the parameter's index or the
     /// field).
@@ -446,59 +526,16 @@ impl Complex {
         bounds: &[(f64, f64)],
         start: &[f64],
         config: &ComplexConfig,
-    ) -> Result<Self, ComplexError> {
+    ) -> Result<Self, SearchError> {
+        check_bounds(bounds, start)?;
         let n = bounds.len();
-        if n == 0 {
-            return Err(ComplexError::NoParameters);
-        }
-        if start.len() != n {
-            return Err(ComplexError::DimensionMismatch {
-                bounds: n,
-                start: start.len(),
-            });
-        }
-        for (index, &(min, max)) in bounds.iter().enumerate() {
-            if !min.is_finite() || !max.is_finite() {
-                return Err(ComplexError::NonFiniteBound { index, min, max });
-            }
-            if min >= max {
-                return Err(ComplexError::EmptyBound { index, min, max });
-            }
-        }
-        for (index, (&value, &(min, max))) in start.iter().zip(bounds).enumerate() {
-            if !value.is_finite() {
-                return Err(ComplexError::NonFiniteStart { index, value });
-            }
-            if value < min || value > max {
-                return Err(ComplexError::StartOutOfBounds {
-                    index,
-                    value,
-                    min,
-                    max,
-                });
-            }
-        }
         let sigma = config.sigma.unwrap_or(2 * n);
         if sigma < n + 1 {
-            return Err(ComplexError::SigmaTooSmall { sigma, n });
+            return Err(SearchError::SigmaTooSmall { sigma, n });
         }
         validate(config, sigma)?;
 
-        let mut points = Vec::with_capacity(sigma);
-        points.push(start.to_vec());
-        let mut k: u64 = 0;
-        for _ in 1..sigma {
-            let point = bounds
-                .iter()
-                .map(|&(min, max)| {
-                    let u = unit(draw(config.seed, k));
-                    k = k.wrapping_add(1);
-                    // u < 1, but rounding could reach max: keep inside.
-                    (min + u * (max - min)).clamp(min, max)
-                })
-                .collect();
-            points.push(point);
-        }
+        let points = initial_points(bounds, start, sigma, config.seed);
         let pending = points
             .iter()
             .enumerate()
@@ -544,7 +581,7 @@ impl Complex {
     }
 
     /// The outcome, once the search has ended.
-    pub fn outcome(&self) -> Option<&ComplexOutcome> {
+    pub fn outcome(&self) -> Option<&Outcome> {
         match &self.state {
             State::Done(outcome) => Some(outcome),
             _ => None,
@@ -565,19 +602,19 @@ impl Complex {
     ///
     /// # Errors
     ///
-    /// [`ComplexError::WrongResultCount`] if the number of results differs from the number of
-    /// points asked for, [`ComplexError::NotAsked`] after the search has ended, and
-    /// [`ComplexError::InfeasibleStart`] or [`ComplexError::StartFailed`] if the start point is
+    /// [`SearchError::WrongResultCount`] if the number of results differs from the number of
+    /// points asked for, [`SearchError::NotAsked`] after the search has ended, and
+    /// [`SearchError::InfeasibleStart`] or [`SearchError::StartFailed`] if the start point is
     /// told infeasible or failed (the search cannot go on: start a new one). On an error
     /// nothing is recorded and the same points are asked for again.
-    pub fn tell(&mut self, results: Vec<Evaluation>) -> Result<(), ComplexError> {
+    pub fn tell(&mut self, results: Vec<Evaluation>) -> Result<(), SearchError> {
         let asked = match &self.state {
             State::Initial(pending) => pending.len(),
             State::Trial(_) => 1,
-            State::Done(_) => return Err(ComplexError::NotAsked),
+            State::Done(_) => return Err(SearchError::NotAsked),
         };
         if results.len() != asked {
-            return Err(ComplexError::WrongResultCount {
+            return Err(SearchError::WrongResultCount {
                 asked,
                 told: results.len(),
             });
@@ -589,16 +626,7 @@ impl Complex {
                 if let (Some(first), Some(told)) = (pending.first(), results.first())
                     && first.slot == 0
                 {
-                    let error = match told {
-                        Told::Value(_) => None,
-                        Told::Infeasible(constraint) => Some(ComplexError::InfeasibleStart {
-                            constraint: constraint.clone(),
-                        }),
-                        Told::Failed(reason) => Some(ComplexError::StartFailed {
-                            reason: reason.clone(),
-                        }),
-                    };
-                    if let Some(error) = error {
+                    if let Some(error) = told.start_error() {
                         self.state = State::Initial(pending);
                         return Err(error);
                     }
@@ -906,7 +934,7 @@ impl Complex {
         }
         let complete = filled.len() == self.sigma;
         let spread = self.spread();
-        let outcome = ComplexOutcome {
+        let outcome = Outcome {
             termination,
             best: self.points[best].clone(),
             best_value: self.values[best],
@@ -926,10 +954,78 @@ impl Complex {
     }
 }
 
+/// Checks the explicit bounds and the start point every search shares: at least one
+/// parameter, as many start values as bounds, finite bounds with `min < max`, finite start
+/// values inside their bounds.
+///
+/// # Errors
+///
+/// The [`SearchError`] naming the parameter's index.
+pub(crate) fn check_bounds(bounds: &[(f64, f64)], start: &[f64]) -> Result<(), SearchError> {
+    let n = bounds.len();
+    if n == 0 {
+        return Err(SearchError::NoParameters);
+    }
+    if start.len() != n {
+        return Err(SearchError::DimensionMismatch {
+            bounds: n,
+            start: start.len(),
+        });
+    }
+    for (index, &(min, max)) in bounds.iter().enumerate() {
+        if !min.is_finite() || !max.is_finite() {
+            return Err(SearchError::NonFiniteBound { index, min, max });
+        }
+        if min >= max {
+            return Err(SearchError::EmptyBound { index, min, max });
+        }
+    }
+    for (index, (&value, &(min, max))) in start.iter().zip(bounds).enumerate() {
+        if !value.is_finite() {
+            return Err(SearchError::NonFiniteStart { index, value });
+        }
+        if value < min || value > max {
+            return Err(SearchError::StartOutOfBounds {
+                index,
+                value,
+                min,
+                max,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The initial complex of σ points: `start`, then `σ − 1` points drawn uniformly within the
+/// bounds from `seed` (draws `0..(σ − 1)·n`, coordinate by coordinate).
+pub(crate) fn initial_points(
+    bounds: &[(f64, f64)],
+    start: &[f64],
+    sigma: usize,
+    seed: u64,
+) -> Vec<Vec<f64>> {
+    let mut points = Vec::with_capacity(sigma);
+    points.push(start.to_vec());
+    let mut k: u64 = 0;
+    for _ in 1..sigma {
+        let point = bounds
+            .iter()
+            .map(|&(min, max)| {
+                let u = unit(draw(seed, k));
+                k = k.wrapping_add(1);
+                // u < 1, but rounding could reach max: keep inside.
+                (min + u * (max - min)).clamp(min, max)
+            })
+            .collect();
+        points.push(point);
+    }
+    points
+}
+
 /// Checks the tuning parameters (σ already checked against `n + 1`).
-fn validate(config: &ComplexConfig, sigma: usize) -> Result<(), ComplexError> {
+fn validate(config: &ComplexConfig, sigma: usize) -> Result<(), SearchError> {
     let invalid = |field, value, requirement| {
-        Err(ComplexError::InvalidConfig {
+        Err(SearchError::InvalidConfig {
             field,
             value,
             requirement,
@@ -960,6 +1056,28 @@ fn halfway(x: &[f64], c: &[f64]) -> Vec<f64> {
     x.iter().zip(c).map(|(x, c)| 0.5 * (x + c)).collect()
 }
 
+impl super::Search for Complex {
+    fn method(&self) -> &'static str {
+        "complex"
+    }
+
+    fn ask(&self) -> Ask {
+        Complex::ask(self)
+    }
+
+    fn tell(&mut self, results: Vec<Evaluation>) -> Result<(), SearchError> {
+        Complex::tell(self, results)
+    }
+
+    fn history(&self) -> &[HistoryEntry] {
+        Complex::history(self)
+    }
+
+    fn outcome(&self) -> Option<&Outcome> {
+        Complex::outcome(self)
+    }
+}
+
 /// Runs a search to its end, evaluating each asked-for point with `evaluate` in turn (the
 /// initial complex too, one point after the other); gives the outcome and the history.
 ///
@@ -978,14 +1096,14 @@ fn halfway(x: &[f64], c: &[f64]) -> Vec<f64> {
 /// assert_eq!(outcome.termination, Termination::Converged);
 /// assert!((outcome.best[0] - 0.25).abs() < 1e-4);
 /// assert_eq!(history.len(), outcome.evaluations);
-/// # Ok::<(), design::optimize::ComplexError>(())
+/// # Ok::<(), design::optimize::SearchError>(())
 /// ```
 pub fn minimize(
     bounds: &[(f64, f64)],
     start: &[f64],
     config: &ComplexConfig,
     mut evaluate: impl FnMut(&[f64]) -> Evaluation,
-) -> Result<(ComplexOutcome, Vec<HistoryEntry>), ComplexError> {
+) -> Result<(Outcome, Vec<HistoryEntry>), SearchError> {
     let mut complex = Complex::new(bounds, start, config)?;
     loop {
         match complex.ask() {

@@ -1,10 +1,9 @@
-//! The Complex method driven by simulations: each evaluation is a run of one compiled
-//! [`Simulator`] with the trial parameters, scored by a Table 9.1 criterion of one output
-//! against a desired response. The points of a batch (the initial complex) run in parallel.
+//! Any search driven by simulations: each evaluation is a run of one compiled [`Simulator`]
+//! with the trial parameters, scored by a Table 9.1 criterion of one output against a desired
+//! response. The points of every batch a search asks for run in parallel.
 
-use super::complex::{
-    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, Evaluation, HistoryEntry,
-};
+use super::complex::{Ask, Evaluation, HistoryEntry, Outcome, SearchError};
+use super::method::Method;
 use crate::criteria::{Criterion, DesiredResponse, criterion_value};
 use crate::simulation::Simulation;
 use crate::simulator::{RunInput, Simulator};
@@ -38,9 +37,9 @@ pub struct Parameter {
 /// value and the search goes on).
 #[derive(Debug, thiserror::Error)]
 pub enum OptimizeError {
-    /// The Complex refused its input (bounds, start, σ, an infeasible start).
+    /// The search refused its input (bounds, start, σ, a setting, an infeasible start).
     #[error(transparent)]
-    Complex(#[from] ComplexError),
+    Search(#[from] SearchError),
     /// The objective does not fit the simulator or the run.
     #[error("{0}")]
     Objective(String),
@@ -51,16 +50,20 @@ pub enum OptimizeError {
 /// For example the peak chamber pressure ≤ 13.8 MPa.
 pub type Constraint<'a> = &'a (dyn Fn(&[f64], &Simulation) -> Option<String> + Sync);
 
-/// Minimise `objective` over `parameters` with the Complex method, from `start`, each trial a
-/// run of `simulator` with `base` and the trial's parameter values; the points of a batch (the
-/// initial complex) run in parallel on rayon's threads. A trial whose simulation fails, or
+/// Minimise `objective` over `parameters` with the search `method` (Box's Complex, Complex-RF,
+/// Complex-RFP, Nelder–Mead, golden section), from `start`, each trial a run of `simulator`
+/// with `base` and the trial's parameter values; the points of every batch the search asks for
+/// (an initial complex or simplex, a scan, Complex-RFP's reflections and retractions, a shrink)
+/// run in parallel on rayon's threads, and are told in the order asked, so the result does not
+/// depend on the thread count. A trial whose simulation fails, or
 /// whose criterion cannot be computed, is told [`Evaluation::Failed`] with the reason (the
 /// history keeps it); one that violates `constraint` is told infeasible with its name.
 ///
 /// # Errors
 /// [`OptimizeError::Objective`] when `ts` is beyond `base.t_end`, an output is unknown or a
 /// parameter is not a parameter of the model (checked by running the start point);
-/// [`OptimizeError::Complex`] for bad bounds, start or configuration.
+/// [`OptimizeError::Search`] for bad bounds, start or settings, or an infeasible or failing
+/// start point.
 pub fn optimize_response(
     simulator: &Simulator,
     base: &RunInput,
@@ -68,8 +71,8 @@ pub fn optimize_response(
     start: &[f64],
     objective: &ResponseObjective,
     constraint: Option<Constraint<'_>>,
-    config: &ComplexConfig,
-) -> Result<(ComplexOutcome, Vec<HistoryEntry>), OptimizeError> {
+    method: &Method,
+) -> Result<(Outcome, Vec<HistoryEntry>), OptimizeError> {
     if !(objective.ts > 0.0 && objective.ts <= base.t_end) {
         return Err(OptimizeError::Objective(format!(
             "ts = {} s must be in (0, t_end = {} s]",
@@ -129,14 +132,14 @@ pub fn optimize_response(
         return Err(OptimizeError::Objective(e.to_string()));
     }
     let bounds: Vec<(f64, f64)> = parameters.iter().map(|p| p.bounds).collect();
-    let mut complex = Complex::new(&bounds, start, config)?;
+    let mut search = method.build(&bounds, start)?;
     loop {
-        match complex.ask() {
+        match search.ask() {
             Ask::Evaluate(points) => {
                 let results = points.par_iter().map(|p| evaluate(p)).collect();
-                complex.tell(results)?;
+                search.tell(results)?;
             }
-            Ask::Done(outcome) => return Ok((outcome, complex.into_history())),
+            Ask::Done(outcome) => return Ok((outcome, search.history().to_vec())),
         }
     }
 }
