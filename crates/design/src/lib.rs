@@ -11,7 +11,9 @@
 //!
 //! [`study`] defines parameter studies (a study file in TOML or the command line's `--vary`)
 //! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. The sweep runner,
-//! the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`] and on it.
+//! the Ch. 9 error criteria and the searches of [`optimize`] (Box's Complex, Complex-RF and
+//! Complex-RFP, Nelder–Mead, golden section, behind one ask–tell [`Search`] trait and chosen by
+//! [`Method`]) build on the [`Simulator`] and on it.
 //!
 //! # Example
 //!

@@ -224,8 +224,8 @@ pub enum Stage {
     ReflectWorst,
     /// A reflection of the second-worst point, after the worst gave repeaters down to θ.
     ReflectSecondWorst,
-    /// Complex-RFP: a reflection of another of the worst points in the same batch (the slot
-    /// says which point).
+    /// Complex-RFP: a reflection of the next-worst point, predicted in the same batch on the
+    /// acceptance of the ones before it (the slot says which point).
     Reflect,
     /// Complex-RF: a retraction of a reflected point that is still the worst, towards the
     /// centroid and the best point.
@@ -254,9 +254,9 @@ pub enum Rejection {
     },
     /// The trial point was again the worst of the complex (or its evaluation failed).
     Repeater,
-    /// A point evaluated ahead in a parallel batch and not needed (Complex-RFP: a later
-    /// retraction of a chain whose earlier step already succeeded; Nelder–Mead: a rejected
-    /// expansion or contraction).
+    /// A point evaluated and not used (Complex-RFP: a reflection predicted on the acceptance of
+    /// an earlier one that failed, or a retraction after one of its chain succeeded;
+    /// Nelder–Mead: a rejected trial point).
     Superseded,
 }
 
