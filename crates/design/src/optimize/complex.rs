@@ -625,11 +625,10 @@ impl Complex {
             State::Initial(pending) => {
                 if let (Some(first), Some(told)) = (pending.first(), results.first())
                     && first.slot == 0
+                    && let Some(error) = told.start_error()
                 {
-                    if let Some(error) = told.start_error() {
-                        self.state = State::Initial(pending);
-                        return Err(error);
-                    }
+                    self.state = State::Initial(pending);
+                    return Err(error);
                 }
                 self.tell_initial(pending, results);
             }
