@@ -28,7 +28,7 @@
 //!
 //! [`Outcome::complex`] is the final simplex and [`Outcome::reflections`] counts iterations
 //! (accepted trial points and shrinks). The history marks a point accepted when it joined the
-//! simplex; a rejected trial is [`Rejection::Superseded`](super::Rejection::Superseded).
+//! simplex; a rejected trial is [`Rejection::Superseded`].
 //! Deterministic given the seed.
 
 use super::complex::{

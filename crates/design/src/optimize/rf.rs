@@ -38,7 +38,7 @@
 //! candidates `0..i` are accepted. They are told in order, each placed after a forgetting
 //! step, as Complex-RF would; the first that is left the worst stops the chain (the later ones,
 //! predicted on its acceptance, are recorded as
-//! [`Rejection::Superseded`](super::Rejection::Superseded)) and is retracted by a chain of
+//! [`Rejection::Superseded`]) and is retracted by a chain of
 //! `candidates` successive retractions asked for as one batch, of which the first that is no
 //! longer the worst is kept. With one candidate this is Complex-RF exactly; when predictions
 //! hold, a batch of `p` does `p` of Complex-RF's steps in one round of parallel evaluations.
