@@ -11,7 +11,9 @@
 //!
 //! [`study`] defines parameter studies (a study file in TOML or the command line's `--vary`)
 //! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. The sweep runner,
-//! the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`] and on it.
+//! the Ch. 9 error criteria and the searches of [`optimize`] (Box's Complex, Complex-RF and
+//! Complex-RFP, Nelder–Mead, golden section, behind one ask–tell [`Search`] trait and chosen by
+//! [`Method`]) build on the [`Simulator`] and on it.
 //!
 //! # Example
 //!
@@ -55,8 +57,9 @@ pub use criteria::{CriteriaError, Criterion, DesiredResponse, criterion_value};
 pub use error::SimulateError;
 pub use metrics::{MetricUnit, MetricsConfig, MetricsError, ResponseMetrics, response_metrics};
 pub use optimize::{
-    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, Evaluation, HistoryEntry, Rejection,
-    Stage, Termination, Vertex,
+    Ask, Complex, ComplexConfig, ComplexError, ComplexOutcome, ComplexRf, ComplexRfConfig,
+    Evaluation, GoldenSection, GoldenSectionConfig, HistoryEntry, Method, NelderMead,
+    NelderMeadConfig, Outcome, Rejection, Search, SearchError, Stage, Termination, Vertex,
 };
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
