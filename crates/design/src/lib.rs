@@ -62,9 +62,10 @@ pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
 pub use study::{
-    Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Fingerprint, Located, Location,
-    Point, Position, Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError,
-    StudyErrorKind, StudySpec, Target, Value,
+    Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Feature, Fingerprint,
+    ImplicitConstraint, Located, Location, OptimizationSpec, OptimizationStudy, Point, Position,
+    Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError, StudyErrorKind,
+    StudySpec, Target, Value,
 };
 pub use summary::SummaryLayout;
 pub use sweep::{

@@ -16,26 +16,26 @@ use toml::Spanned;
 /// The study file as TOML gives it: every item with its byte span.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawStudy {
-    model: Spanned<String>,
-    t_end: Spanned<RawValue>,
-    points: Option<Spanned<i64>>,
-    solver: Option<Spanned<String>>,
-    rtol: Option<Spanned<f64>>,
-    atol: Option<Spanned<f64>>,
-    dt: Option<Spanned<RawValue>>,
+pub(super) struct RawStudy {
+    pub(super) model: Spanned<String>,
+    pub(super) t_end: Spanned<RawValue>,
+    pub(super) points: Option<Spanned<i64>>,
+    pub(super) solver: Option<Spanned<String>>,
+    pub(super) rtol: Option<Spanned<f64>>,
+    pub(super) atol: Option<Spanned<f64>>,
+    pub(super) dt: Option<Spanned<RawValue>>,
     #[serde(default)]
-    outputs: Vec<Spanned<String>>,
-    combine: Option<Spanned<String>>,
-    max_points: Option<Spanned<i64>>,
+    pub(super) outputs: Vec<Spanned<String>>,
+    pub(super) combine: Option<Spanned<String>>,
+    pub(super) max_points: Option<Spanned<i64>>,
     #[serde(default)]
-    axis: Vec<Spanned<RawAxis>>,
-    sample: Option<Spanned<RawSample>>,
+    pub(super) axis: Vec<Spanned<RawAxis>>,
+    pub(super) sample: Option<Spanned<RawSample>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawAxis {
+pub(super) struct RawAxis {
     name: Option<Spanned<String>>,
     init: Option<Spanned<String>>,
     values: Option<Spanned<Vec<Spanned<RawValue>>>>,
@@ -46,7 +46,7 @@ struct RawAxis {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSteps {
+pub(super) struct RawSteps {
     from: Spanned<RawValue>,
     to: Spanned<RawValue>,
     n: Spanned<i64>,
@@ -54,7 +54,7 @@ struct RawSteps {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawBounds {
+pub(super) struct RawBounds {
     from: Spanned<RawValue>,
     to: Spanned<RawValue>,
     #[serde(default)]
@@ -63,14 +63,14 @@ struct RawBounds {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSample {
+pub(super) struct RawSample {
     method: Spanned<String>,
     n: Spanned<i64>,
     seed: Option<Spanned<i64>>,
 }
 
 /// A value: a quantity string or a bare TOML number (SI).
-enum RawValue {
+pub(super) enum RawValue {
     Text(String),
     Number(f64),
 }
@@ -103,27 +103,27 @@ impl<'de> Deserialize<'de> for RawValue {
 }
 
 /// Turns byte spans of the file into [`Location`]s.
-struct Source<'a> {
-    path: &'a Path,
-    text: &'a str,
+pub(super) struct Source<'a> {
+    pub(super) path: &'a Path,
+    pub(super) text: &'a str,
 }
 
 impl Source<'_> {
-    fn at(&self, offset: usize) -> Location {
+    pub(super) fn at(&self, offset: usize) -> Location {
         Location::file(self.path, Position::of_offset(self.text, offset))
     }
 
-    fn span<T>(&self, item: &Spanned<T>) -> Location {
+    pub(super) fn span<T>(&self, item: &Spanned<T>) -> Location {
         self.at(item.span().start)
     }
 
-    fn located<T: Clone>(&self, item: &Spanned<T>) -> Located<T> {
+    pub(super) fn located<T: Clone>(&self, item: &Spanned<T>) -> Located<T> {
         Located::new(item.get_ref().clone(), self.span(item))
     }
 
     /// A value with its location; a quantity error points at the faulty character when the
     /// string is written without escapes.
-    fn value(&self, raw: &Spanned<RawValue>, item: &str) -> Result<Value, StudyError> {
+    pub(super) fn value(&self, raw: &Spanned<RawValue>, item: &str) -> Result<Value, StudyError> {
         let span = raw.span();
         match raw.get_ref() {
             RawValue::Number(v) => Ok(Value::bare(*v, self.at(span.start))),
@@ -205,7 +205,7 @@ impl StudySpec {
 }
 
 impl Source<'_> {
-    fn study(&self, raw: RawStudy) -> Result<StudySpec, StudyError> {
+    pub(super) fn study(&self, raw: RawStudy) -> Result<StudySpec, StudyError> {
         let model = self
             .path
             .parent()

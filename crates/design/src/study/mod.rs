@@ -88,9 +88,11 @@
 //! ```
 
 mod cli;
+mod constraint;
 mod error;
 mod file;
 mod fingerprint;
+mod optimization;
 pub(crate) mod random;
 mod resolve;
 mod spec;
@@ -98,8 +100,10 @@ mod spec;
 mod tests;
 
 pub use cli::{CliStudy, VARY_INIT_OPTION, VARY_OPTION};
+pub use constraint::{Comparison, Feature, ImplicitConstraint};
 pub use error::{Location, Position, StudyError, StudyErrorKind};
 pub use fingerprint::Fingerprint;
+pub use optimization::{METHOD_NAMES, OptimizationSpec, OptimizationStudy};
 pub use spec::{
     Axis, AxisValues, Bounds, DEFAULT_MAX_POINTS, Design, Located, Sample, SampleMethod,
     SolverKind, Steps, StudySpec, Target, Value,

@@ -156,7 +156,7 @@ impl StudySpec {
     }
 
     /// The run settings every point shares.
-    fn run_input(&self) -> Result<RunInput, StudyError> {
+    pub(super) fn run_input(&self) -> Result<RunInput, StudyError> {
         let t_end = seconds(&self.t_end, "t_end")?;
         let points = usize::try_from(self.points.value)
             .ok()
@@ -252,7 +252,7 @@ fn label(i: usize, axis: &Axis) -> String {
 }
 
 /// A time in seconds, positive and finite (`t_end`, `dt`).
-fn seconds(value: &Value, key: &str) -> Result<f64, StudyError> {
+pub(super) fn seconds(value: &Value, key: &str) -> Result<f64, StudyError> {
     check_value(value, key, key, Some(Dimension::TIME))?;
     if value.si <= 0.0 {
         return Err(StudyError::invalid(
@@ -265,7 +265,7 @@ fn seconds(value: &Value, key: &str) -> Result<f64, StudyError> {
 }
 
 /// A finite value of dimension `expected` (when it has a unit and `expected` is known).
-fn check_value(
+pub(super) fn check_value(
     value: &Value,
     item: &str,
     name: &str,
@@ -297,7 +297,7 @@ fn check_value(
 
 /// The SI dimension of what `target` sets (`None`: a state whose dimension the model's units
 /// do not tell), or why it sets nothing.
-fn target_dimension(
+pub(super) fn target_dimension(
     model: &StateModel,
     target: &Target,
 ) -> Result<Option<Dimension>, StudyErrorKind> {
