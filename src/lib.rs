@@ -31,6 +31,7 @@ pub use model;
 pub use report;
 pub use solve;
 
+pub mod optimize;
 mod simulate;
 pub mod sweep;
 pub use simulate::{

@@ -3,6 +3,8 @@
 //! Exit codes: 0 the model is valid, 1 the model has modelling errors (syntax, names, units,
 //! causal conflicts), 2 usage or IO errors. Every diagnostic line starts with `hydrobond: `.
 
+mod optimize_cmd;
+
 use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -46,6 +48,10 @@ enum Command {
     /// parallel and write a summary CSV (response metrics per point), trajectories and an
     /// overlay plot; `sweep merge` joins shard outputs.
     Sweep(SweepArgs),
+    /// Optimise parameters (Ch. 9, Box's Complex method): a study's criterion of one output
+    /// against a desired response; writes the history CSV, the best point as a parameter file
+    /// and the desired-vs-optimum plot.
+    Optimize(optimize_cmd::OptimizeArgs),
     /// Draw the bond graph as Graphviz DOT and as SVG, with half-arrows and causal strokes.
     Draw {
         /// The model file (.hbm text, or its JSON equivalent).
@@ -82,6 +88,10 @@ struct SimulateArgs {
     /// Override a parameter: `name=value`, the value with a unit or in SI (`B=1035 MPa`).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     params: Vec<String>,
+    /// Read parameters from a parameter file (docs/parameter-file.md, e.g. the best point of
+    /// `hydrobond optimize`); `--param` overrides it.
+    #[arg(long = "params", value_name = "FILE")]
+    params_file: Option<PathBuf>,
     /// Set a state's initial value: `name=value`, the value with a unit or in SI
     /// (`Pa=7 MPa`); overrides the model's `init` for that state.
     #[arg(long = "init", value_name = "NAME=VALUE")]
@@ -227,6 +237,7 @@ fn main() -> ExitCode {
         Command::Equations { model, form, json } => equations(&model, form, json),
         Command::Simulate(args) => simulate(&args),
         Command::Sweep(args) => sweep(&args),
+        Command::Optimize(args) => optimize_cmd::optimize(&args),
         Command::Draw {
             model,
             out_dir,
@@ -405,7 +416,13 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
             atol: solve::Tolerance::Scalar(args.atol),
             ..solve::Config::default()
         },
-        parameters: overrides(&derived, Target::Parameter, &args.params)?,
+        parameters: match &args.params_file {
+            Some(file) => optimize_cmd::read_params(file, &derived)?,
+            None => std::collections::BTreeMap::new(),
+        }
+        .into_iter()
+        .chain(overrides(&derived, Target::Parameter, &args.params)?)
+        .collect(),
         initial: overrides(&derived, Target::InitialValue, &args.inits)?,
         backend: if args.interpreter {
             hydrobond::codegen::Backend::Interpreter
