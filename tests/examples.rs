@@ -2,6 +2,8 @@
 //! `examples/sweep_two_parameters.rs` are compiled into this test as modules and their `run`
 //! functions checked against the physics they claim, and `examples/bulk_modulus_study.toml`
 //! is checked to be the same study and run through `hydrobond sweep`.
+//! `examples/optimize_valve_cylinder.rs` (with its study file) and `examples/servo_study.toml`
+//! (through `hydrobond optimize`) are checked for the physics of their optima.
 
 #[path = "../examples/sweep_bulk_modulus.rs"]
 #[allow(dead_code, unreachable_pub)] // `main` and what only the example uses; `pub` for its rustdoc
@@ -10,6 +12,10 @@ mod sweep_bulk_modulus;
 #[path = "../examples/sweep_two_parameters.rs"]
 #[allow(dead_code, unreachable_pub)]
 mod sweep_two_parameters;
+
+#[path = "../examples/optimize_valve_cylinder.rs"]
+#[allow(dead_code, unreachable_pub)]
+mod optimize_valve_cylinder;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -222,4 +228,94 @@ fn two_parameter_example_finds_the_fastest_point_of_the_grid() {
         "{table}"
     );
     assert!(table.contains("on the edge of the grid"), "{table}");
+}
+
+/// The valve–cylinder optimisation: it converges, the optimum respects the peak-pressure
+/// constraint (which is active there: the unconstrained search would push the pressure up),
+/// the plateau velocity obeys the valve equation, and ItAE is far below the start's.
+#[test]
+fn valve_cylinder_optimum_follows_the_trapezoid_within_the_pressure_limit() {
+    let o = optimize_valve_cylinder::run(Path::new(optimize_valve_cylinder::STUDY))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        o.termination,
+        hydrobond::design::Termination::Converged,
+        "{o:?}"
+    );
+    assert_eq!(o.limit, 0.5e6); // Pa
+    assert!(o.start.peak_pa <= o.limit, "the start is feasible: {o:?}");
+    assert!(o.best.peak_pa <= o.limit, "{o:?}");
+    // Active: the optimum sits on the limit, within 1 % of it.
+    assert!(o.best.peak_pa > 0.99 * o.limit, "{o:?}");
+    assert!(o.infeasible > 0, "the search met the constraint: {o:?}");
+    assert!(o.best.itae < o.start.itae / 5.0, "{o:?}");
+    // The plateau 0.1 m/s: A·v = K·Xv·√(Ps − Pa), Pa = Kf·v/A (≈ 0.1 MPa) small against Ps,
+    // so K ≈ A·v/(Xv·√Ps) = 1.14e-3·0.1/(2e-3·√14e6) = 1.52e-5 m²/(s·Pa^½), within 3 %.
+    let k_plateau = 1.14e-3 * 0.1 / (2e-3 * (14e6f64 - 1.1e3 * 0.1 / 1.14e-3).sqrt());
+    assert!(
+        (o.best.k - k_plateau).abs() < 0.03 * k_plateau,
+        "{o:?}, {k_plateau}"
+    );
+    assert!(o.plot.contains("desired") && o.plot.contains("corner"));
+}
+
+/// `hydrobond optimize examples/servo_study.toml`: the Ch. 9 surrogate converges to the ItAE
+/// optimum tests/optimize_servo.rs finds (K1 ≈ 0.024 on the K2 lower bound, ItAE ≈ 3.5E-3
+/// mm·s² = 3.5E-6 m·s²), from the midpoints, in tens of reflections.
+#[test]
+fn the_servo_study_runs_on_the_cli() {
+    let dir = scratch("servo");
+    let (history, best, plot) = (dir.join("h.csv"), dir.join("best.toml"), dir.join("p.svg"));
+    let out = hydrobond(&[
+        "optimize",
+        "examples/servo_study.toml",
+        "--history",
+        &history.to_string_lossy(),
+        "--best",
+        &best.to_string_lossy(),
+        "--plot",
+        &plot.to_string_lossy(),
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("optimize: converged after"), "{stderr}");
+    let best = std::fs::read_to_string(&best).expect("the best point is written");
+    let value = |name: &str| -> f64 {
+        let line = best
+            .lines()
+            .find(|l| l.starts_with(&format!("{name} = ")))
+            .unwrap_or_else(|| panic!("{name} in {best}"));
+        let text = line.split('"').nth(1).expect("a quoted quantity");
+        hydrobond::expr::units::parse_quantity(text)
+            .expect("a quantity")
+            .si()
+            .0
+    };
+    let (k1, k2) = (value("K1"), value("K2"));
+    assert!((0.022..0.027).contains(&k1), "K1 = {k1}");
+    assert!(
+        (k2 - 0.3e-3).abs() < 1e-3 * 0.3e-3,
+        "K2 = {k2} m³ on its lower bound"
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let itae: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("best ItAE = "))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!((3.3e-6..3.8e-6).contains(&itae), "{itae} m·s²");
+    let reflections: usize = stdout
+        .split(" reflections")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!((10..100).contains(&reflections), "{reflections}");
+    let svg = std::fs::read_to_string(&plot).expect("the plot is written");
+    assert!(
+        svg.contains("xo [m]") && svg.contains("corner: K1 = 5.0000e-2"),
+        "plot"
+    );
 }

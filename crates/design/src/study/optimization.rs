@@ -468,7 +468,7 @@ impl OptimizationSpec {
                 StudyErrorKind::UnknownName {
                     what: "criterion",
                     name: name.to_string(),
-                    hint: did_you_mean(&suggest(name, Criterion::NAMES.iter().copied())),
+                    hint: did_you_mean(&criterion_suggestions(name)),
                     known: Criterion::NAMES.join(", "),
                 },
             ),
@@ -659,6 +659,19 @@ impl MethodSpec {
             Err(e) => Err(StudyError::invalid(&self.table, "optimize", e.to_string())),
         }
     }
+}
+
+/// The criteria whose names are near `name`, ignoring case (`ITEA` → `ItAE`).
+fn criterion_suggestions(name: &str) -> Vec<String> {
+    let upper: Vec<String> = Criterion::NAMES
+        .iter()
+        .map(|n| n.to_ascii_uppercase())
+        .collect();
+    suggest(&name.to_ascii_uppercase(), upper.iter().map(String::as_str))
+        .iter()
+        .filter_map(|s| upper.iter().position(|u| u == s))
+        .map(|i| Criterion::NAMES[i].to_string())
+        .collect()
 }
 
 /// The variables a run gives (states, outputs, inputs) with their dimensions, each once.
