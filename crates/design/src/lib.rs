@@ -10,7 +10,9 @@
 //! Dormand–Prince tableau to codegen's fused-stage compiler ([`fused_tableau`]).
 //!
 //! [`study`] defines parameter studies (a study file in TOML or the command line's `--vary`)
-//! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. The sweep runner,
+//! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. It also reads
+//! optimisation studies ([`OptimizationSpec`] → [`OptimizationStudy`]: the optimised parameters,
+//! the objective, implicit constraints and the method). The sweep runner,
 //! the Ch. 9 error criteria and Box's Complex method build on the [`Simulator`] and on it.
 //!
 //! # Example
