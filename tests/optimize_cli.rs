@@ -1,9 +1,9 @@
 //! `hydrobond optimize STUDY.toml` and `simulate --params FILE` end to end, on an RC lag
 //! (dPc/dt = (P0 − Pc)/(R·Cv), τ = R·Cv) written into a scratch directory: a study runs, the
 //! history has a row per evaluation with units in its header, the best point round-trips
-//! through `simulate --params` and reproduces its criterion, every bad input is an exit 2 (or
-//! 1) naming the item, outputs are not overwritten without `--force`, and a trial whose
-//! simulation fails is in the history with the reason.
+//! through `simulate --params` and reproduces its criterion, every bad input is an exit code
+//! of 2 with a message naming the item, outputs are not overwritten without `--force`, and a
+//! trial whose simulation fails is in the history with the reason.
 
 use hydrobond::design::{Criterion, DesiredResponse, OptimizationSpec, criterion_value};
 use std::path::{Path, PathBuf};

@@ -348,10 +348,9 @@ fn rewrite_features(
 mod tests {
     use super::*;
 
-    fn scope_parts() -> (
-        Vec<(String, Option<Dimension>)>,
-        Vec<(String, Option<Dimension>)>,
-    ) {
+    type Names = Vec<(String, Option<Dimension>)>;
+
+    fn scope_parts() -> (Names, Names) {
         (
             vec![("K".into(), None), ("Kf".into(), None)],
             vec![

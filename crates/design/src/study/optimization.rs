@@ -64,15 +64,18 @@ struct RawObjective {
     desired: Spanned<RawDesired>,
 }
 
+/// A table as TOML gives it: rows of `[time, value]`, each with its span.
+type RawRows = Spanned<Vec<Spanned<Vec<Spanned<RawValue>>>>>;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawDesired {
     expression: Option<Spanned<String>>,
     unit: Option<Spanned<String>>,
     step: Option<Spanned<RawStep>>,
-    table: Option<Spanned<Vec<Spanned<Vec<Spanned<RawValue>>>>>>,
-    lower: Option<Spanned<Vec<Spanned<Vec<Spanned<RawValue>>>>>>,
-    upper: Option<Spanned<Vec<Spanned<Vec<Spanned<RawValue>>>>>>,
+    table: Option<RawRows>,
+    lower: Option<RawRows>,
+    upper: Option<RawRows>,
     csv: Option<Spanned<String>>,
     column: Option<Spanned<String>>,
 }
@@ -158,6 +161,8 @@ pub struct OptimizationSpec {
     k: Option<Located<f64>>,
     ts: Option<Value>,
     desired: DesiredSpec,
+    /// Where `desired` was written.
+    desired_at: Location,
     constraints: Vec<Located<String>>,
     method: MethodSpec,
 }
@@ -497,7 +502,7 @@ impl OptimizationSpec {
             let mut out: Vec<(f64, f64)> = Vec::with_capacity(rows.len());
             if rows.is_empty() {
                 return Err(StudyError::invalid(
-                    &Location::Code,
+                    &self.desired_at,
                     item,
                     format!("the {what} has no rows"),
                 ));
@@ -558,7 +563,7 @@ impl OptimizationSpec {
         };
         desired
             .validate()
-            .map_err(|e| StudyError::invalid(&Location::Code, item, e.to_string()))?;
+            .map_err(|e| StudyError::invalid(&self.desired_at, item, e.to_string()))?;
         Ok(desired)
     }
 }
@@ -750,16 +755,13 @@ impl Source<'_> {
                 .map(|ts| self.value(ts, "objective.ts"))
                 .transpose()?,
             desired,
+            desired_at: self.span(&objective.desired),
             constraints: raw.constraints.iter().map(|c| self.located(c)).collect(),
             method: self.method(raw.optimize.as_ref())?,
         })
     }
 
-    fn rows(
-        &self,
-        raw: &Spanned<Vec<Spanned<Vec<Spanned<RawValue>>>>>,
-        what: &str,
-    ) -> Result<Rows, StudyError> {
+    fn rows(&self, raw: &RawRows, what: &str) -> Result<Rows, StudyError> {
         raw.get_ref()
             .iter()
             .enumerate()
@@ -1157,6 +1159,19 @@ seed = 3
             .to_string();
         assert!(
             e.contains("ISE, ItSE, IStSE, IAE, ItAE, IXSE, IMXSE"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_crossed_envelope_names_the_desired_line() {
+        let text = GOOD.replace(
+            r#"desired = { expression = "1 - exp(-t)", unit = "Pa" }"#,
+            r#"desired = { lower = [[0, 0], [1, 0.8]], upper = [[0, 0.2], [1, 0.5]] }"#,
+        );
+        let e = resolve(&text).expect_err("crossed").to_string();
+        assert!(
+            e.starts_with("dir/opt.toml:21:11: objective.desired: "),
             "{e}"
         );
     }
