@@ -10,10 +10,12 @@
 //! Dormand–Prince tableau to codegen's fused-stage compiler ([`fused_tableau`]).
 //!
 //! [`study`] defines parameter studies (a study file in TOML or the command line's `--vary`)
-//! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. The sweep runner,
-//! the Ch. 9 error criteria and the searches of [`optimize`] (Box's Complex, Complex-RF and
-//! Complex-RFP, Nelder–Mead, golden section, behind one ask–tell [`Search`] trait and chosen by
-//! [`Method`]) build on the [`Simulator`] and on it.
+//! and expands them into points, each a [`RunInput`]: the sweeps of Ch. 9. It also reads
+//! optimisation studies ([`OptimizationSpec`] → [`OptimizationStudy`]: the optimised parameters,
+//! the objective, implicit constraints and the method). The sweep runner, the Ch. 9 error
+//! criteria and the searches of [`optimize`] (Box's Complex, Complex-RF and Complex-RFP,
+//! Nelder–Mead, golden section, behind one ask–tell [`Search`] trait and chosen by [`Method`])
+//! build on the [`Simulator`] and on it.
 //!
 //! # Example
 //!
@@ -65,9 +67,10 @@ pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
 pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
 pub use study::{
-    Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Fingerprint, Located, Location,
-    Point, Position, Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError,
-    StudyErrorKind, StudySpec, Target, Value,
+    Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Feature, Fingerprint,
+    ImplicitConstraint, Located, Location, OptimizationSpec, OptimizationStudy, Point, Position,
+    Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError, StudyErrorKind,
+    StudySpec, Target, Value,
 };
 pub use summary::SummaryLayout;
 pub use sweep::{
