@@ -1208,6 +1208,37 @@ seed = 3
     /// Each bad input: the replaced text, and what the message must hold (file:line, item,
     /// reason).
     #[test]
+    fn the_optimize_table_chooses_any_method_with_its_settings() {
+        let rf = GOOD.replace(
+            "method = \"complex\"\nsigma = 4",
+            "method = \"complex-rfp\"\nsigma = 5\ncandidates = 3\nrandom_factor = 0.2",
+        );
+        let study = resolve(&rf).expect("resolves");
+        let Method::ComplexRfp(config) = &study.method else {
+            panic!("complex-rfp was asked for, not {}", study.method.name());
+        };
+        assert_eq!(
+            (config.sigma, config.candidates, config.random_factor, config.seed),
+            (Some(5), Some(3), 0.2, 3)
+        );
+        // A setting of another method is refused at its line, not ignored.
+        let wrong = GOOD.replace("method = \"complex\"", "method = \"nelder-mead\"");
+        let err = resolve(&wrong).expect_err("sigma is not a Nelder–Mead setting");
+        assert!(
+            err.to_string()
+                .starts_with("dir/opt.toml:25:9: optimize.sigma: `sigma` is not a setting of nelder-mead"),
+            "{err}"
+        );
+        // Golden section searches one parameter: the study's two are refused.
+        let golden = GOOD.replace(
+            "method = \"complex\"\nsigma = 4\nbeta = 1e-9\nseed = 3",
+            "method = \"golden-section\"",
+        );
+        let err = resolve(&golden).expect_err("two parameters");
+        assert!(err.to_string().contains("one parameter"), "{err}");
+    }
+
+    #[test]
     fn bad_inputs_name_the_line_the_item_and_why() {
         let cases = [
             (
