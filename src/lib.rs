@@ -31,8 +31,11 @@ pub use model;
 pub use report;
 pub use solve;
 
+pub mod output;
+mod physical;
 mod simulate;
 pub mod sweep;
+pub use physical::{PhysicalError, check_physical, physical_parameters};
 pub use simulate::{
     Column, FUSE_AFTER_CALLS, SimulateError, Simulation, SimulationConfig, simulate,
 };
@@ -66,10 +69,50 @@ pub enum LoadError {
 
 /// Parse model text (`.hbm`, or JSON when `path` ends in `.json`), build the bond graph and
 /// assign causality.
+///
+/// The model's default values are checked for physical sense ([`check_physical`]): a
+/// non-positive capacitance, inertance, volume or area is a diagnostic at its declaration.
 pub fn check_source(path: &str, text: &str) -> Result<Checked, LoadError> {
-    let graph = model::build_source(path, text).map_err(LoadError::Model)?;
+    let model = model::parse_source(path, text).map_err(LoadError::Model)?;
+    let graph = build(&model)?;
     let causal = causality::assign(&graph);
     Ok(Checked { graph, causal })
+}
+
+/// Build the bond graph of `model` and check its default values.
+fn build(model: &model::Model) -> Result<graph::BondGraph, LoadError> {
+    let graph = model.to_bond_graph().map_err(LoadError::Model)?;
+    let Err(faults) = check_physical(&graph, &std::collections::BTreeMap::new()) else {
+        return Ok(graph);
+    };
+    let diagnostics = faults
+        .iter()
+        .map(|fault| {
+            let subject = fault.subject();
+            let span = match fault {
+                PhysicalError::Storage { .. } => model
+                    .elements
+                    .iter()
+                    .find(|e| e.name == subject)
+                    .map(|e| e.name_span),
+                PhysicalError::Parameter { .. } => model
+                    .params
+                    .iter()
+                    .find(|p| p.name == subject)
+                    .map(|p| p.name_span),
+            };
+            let diagnostic = model::Diagnostic::new(
+                &model.source,
+                span.unwrap_or(model::Span::NONE),
+                fault.to_string(),
+            );
+            match fault {
+                PhysicalError::Storage { element, .. } => diagnostic.with_element(element),
+                PhysicalError::Parameter { .. } => diagnostic,
+            }
+        })
+        .collect();
+    Err(LoadError::Model(model::Diagnostics(diagnostics)))
 }
 
 /// A model carried through to its equations: the book's set and the reduced state model.
@@ -114,7 +157,7 @@ pub enum DeriveError {
 /// ([`LoadError::Model`]), like the problems the model builder finds.
 pub fn derive_source(path: &str, text: &str) -> Result<Derived, DeriveError> {
     let model = model::parse_source(path, text).map_err(LoadError::Model)?;
-    let graph = model.to_bond_graph().map_err(LoadError::Model)?;
+    let graph = build(&model)?;
     let causal = causality::assign(&graph);
     let checked = Checked { graph, causal };
     if !checked.causal.is_valid() {

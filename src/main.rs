@@ -3,7 +3,10 @@
 //! Exit codes: 0 the model is valid, 1 the model has modelling errors (syntax, names, units,
 //! causal conflicts), 2 usage or IO errors. Every diagnostic line starts with `hydrobond: `.
 
+mod usage;
+
 use clap::{Parser, Subcommand};
+use hydrobond::output::{OutputError, Outputs, PendingFile, write_whole};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -65,19 +68,20 @@ struct SimulateArgs {
     /// The model file (.hbm text, or its JSON equivalent).
     model: PathBuf,
     /// The end time, with a unit or in seconds (`0.5`, `500 ms`).
-    #[arg(long = "t-end")]
+    #[arg(long = "t-end", allow_hyphen_values = true)]
     t_end: String,
     /// The integration method.
     #[arg(long, value_enum, default_value_t = SolverChoice::Dopri5)]
     solver: SolverChoice,
-    /// The fixed step of RK4, with a unit or in seconds (default: t_end/1000).
-    #[arg(long)]
+    /// The fixed step of RK4, with a unit or in seconds (default: t_end/1000); only with
+    /// `--solver rk4`.
+    #[arg(long, allow_hyphen_values = true)]
     dt: Option<String>,
-    /// Relative tolerance of the adaptive methods.
-    #[arg(long, default_value_t = 1e-6)]
+    /// Relative tolerance of the adaptive methods, in [1e-13, 0.1].
+    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
     rtol: f64,
-    /// Absolute tolerance of the adaptive methods, in the states' SI units.
-    #[arg(long, default_value_t = 1e-9)]
+    /// Absolute tolerance of the adaptive methods, in the states' SI units (at least 0).
+    #[arg(long, default_value_t = 1e-9, allow_hyphen_values = true)]
     atol: f64,
     /// Override a parameter: `name=value`, the value with a unit or in SI (`B=1035 MPa`).
     #[arg(long = "param", value_name = "NAME=VALUE")]
@@ -89,6 +93,13 @@ struct SimulateArgs {
     /// Number of output points from 0 to t_end.
     #[arg(long, default_value_t = 501)]
     points: usize,
+    /// The most output points a run may have.
+    #[arg(long, default_value_t = usage::DEFAULT_MAX_POINTS)]
+    max_points: usize,
+    /// The most memory a run's output (trajectory, CSV, plot) may take, in MiB, estimated
+    /// before the run.
+    #[arg(long, default_value_t = usage::DEFAULT_MAX_MEMORY_MIB)]
+    max_memory: u64,
     /// Write the CSV here (without --out or --plot the CSV goes to stdout).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -221,7 +232,10 @@ enum Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match usage::parse::<Cli>() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     let result = match cli.command {
         Command::Check { model, json } => check(&model, json),
         Command::Equations { model, form, json } => equations(&model, form, json),
@@ -378,14 +392,78 @@ fn overrides(
                 "`{name}` is {expected}, but the value is {dim}"
             )));
         }
+        // A name that is no parameter or state is reported by the run, with its hint.
+        let known = match target {
+            Target::Parameter => true,
+            Target::InitialValue => derived.state.states.iter().any(|s| s.name == name),
+        };
+        if let Some(expected) = expected
+            && known
+            && q.unit_span.is_empty()
+            && !expected.is_dimensionless()
+            && si != 0.0
+        {
+            return Err(Failure::Io(usage::plain_number(
+                option,
+                name,
+                value.trim(),
+                expected,
+                &model_unit(derived, name, expected),
+            )));
+        }
         out.insert(name.to_string(), si);
     }
     Ok(out)
 }
 
+/// The unit the model writes `name` in (a parameter's own, else that of a parameter of the same
+/// dimension), or the SI unit.
+fn model_unit(
+    derived: &hydrobond::Derived,
+    name: &str,
+    dimension: hydrobond::expr::units::Dimension,
+) -> String {
+    let parameters = &derived.equations.parameters;
+    let own = parameters.iter().find(|p| p.name == name);
+    let alike = || parameters.iter().find(|p| p.dimension == dimension);
+    own.or_else(alike)
+        .map(|p| p.unit.trim().to_string())
+        .filter(|u| !u.is_empty())
+        .unwrap_or_else(|| dimension.to_string())
+}
+
 fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
-    let derived = derive(&args.model)?;
+    // Every option and output path is checked before the run, and nothing is written before
+    // every output is complete in memory.
+    let mut outputs = Outputs::new();
+    outputs.input(&args.model);
+    let out = args
+        .out
+        .as_deref()
+        .map(|p| outputs.output(p, None))
+        .transpose()
+        .map_err(io)?;
+    let plot_path = args
+        .plot
+        .as_deref()
+        .map(|p| outputs.output(p, None))
+        .transpose()
+        .map_err(io)?;
     let t_end = seconds("t-end", &args.t_end)?;
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return Err(Failure::Io(format!(
+            "--t-end {}: the end time must be positive and finite",
+            args.t_end
+        )));
+    }
+    if args.dt.is_some() && args.solver != SolverChoice::Rk4 {
+        return Err(Failure::Io(
+            "--dt is the fixed step of --solver rk4; the adaptive methods choose their own \
+             steps (bound them with --rtol and --atol): remove --dt or give --solver rk4"
+                .into(),
+        ));
+    }
+    let derived = derive(&args.model)?;
     let solver = match args.solver {
         SolverChoice::Rk4 => solve::Solver::Rk4 {
             dt: match &args.dt {
@@ -396,6 +474,21 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         SolverChoice::Dopri5 => solve::Solver::Dopri5,
         SolverChoice::Stiff => solve::Solver::Stiff,
     };
+    let plotted = if args.plot.is_none() {
+        0
+    } else if args.plot_vars.is_empty() {
+        derived.state.states.len()
+    } else {
+        args.plot_vars.len()
+    };
+    let bytes = usage::output_bytes(
+        args.points,
+        derived.state.states.len(),
+        derived.state.outputs.len() + derived.state.inputs.len(),
+        plotted,
+    );
+    usage::check_output_size(args.points, bytes, args.max_points, args.max_memory)
+        .map_err(Failure::Io)?;
     let config = hydrobond::SimulationConfig {
         t_end,
         points: args.points,
@@ -414,46 +507,71 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         },
         ..hydrobond::SimulationConfig::default()
     };
+    if let Err(faults) = hydrobond::check_physical(&derived.checked.graph, &config.parameters) {
+        let lines: Vec<String> = faults.iter().map(|f| format!("--param: {f}")).collect();
+        return Err(Failure::Io(lines.join("\n")));
+    }
     let sim = hydrobond::simulate(&derived, &config).map_err(|e| match e {
         hydrobond::SimulateError::UnknownParameter { .. }
         | hydrobond::SimulateError::NotAState { .. }
         | hydrobond::SimulateError::NotFinite { .. }
-        | hydrobond::SimulateError::Config(_) => Failure::Io(e.to_string()),
+        | hydrobond::SimulateError::Config(_)
+        | hydrobond::SimulateError::Solve(solve::SolveError::InvalidInput(_)) => {
+            Failure::Io(e.to_string())
+        }
         _ => Failure::Model(format!("{}: {e}", args.model.display())),
     })?;
+    for warning in &sim.trajectory.warnings {
+        report_error(&format!("warning: {warning}"));
+    }
     let csv = sim.to_csv();
-    if let Some(path) = &args.out {
-        write_file(path, &csv)?;
+    let svg = match &plot_path {
+        Some(_) => Some(plot(&derived, &sim, &args.plot_vars, &args.model)?),
+        None => None,
+    };
+    let written = [
+        (out, args.out.as_deref(), csv.as_str()),
+        (
+            plot_path,
+            args.plot.as_deref(),
+            svg.as_deref().unwrap_or_default(),
+        ),
+    ];
+    let mut any = false;
+    for (target, given, text) in written {
+        if let (Some(target), Some(given)) = (target, given) {
+            write_whole(&target, text.as_bytes()).map_err(io)?;
+            print(&format!("wrote {}\n", given.display()))?;
+            any = true;
+        }
     }
-    if let Some(path) = &args.plot {
-        write_file(path, &plot(&derived, &sim, &args.plot_vars, &args.model)?)?;
-    }
-    if args.out.is_none() && args.plot.is_none() {
+    if !any {
         return print(&csv);
     }
     let s = &sim.trajectory.stats;
+    // A fixed step rejects nothing: its only retaken steps are those landed on an event.
+    let steps = match (args.solver, s.steps_rejected) {
+        (SolverChoice::Rk4, 0) => format!("{} steps of dt", s.steps_accepted),
+        (SolverChoice::Rk4, n) => format!(
+            "{} steps of dt ({n} retaken to land on events)",
+            s.steps_accepted
+        ),
+        (_, n) => format!("{} steps ({n} rejected)", s.steps_accepted),
+    };
     print(&format!(
-        "simulated {} s: {} output rows, {} steps ({} rejected), {} RHS calls, {} events, \
+        "simulated {} s: {} output rows, {steps}, {} RHS calls, {} events, \
          {} stop times (input corners)\n",
         t_end,
         sim.times.len(),
-        s.steps_accepted,
-        s.steps_rejected,
         s.rhs_calls,
         sim.trajectory.events.len(),
         sim.trajectory.stops.len()
     ))
 }
 
-/// Refuses to overwrite an existing file unless `force`.
-fn check_new(path: &Path, force: bool) -> Result<(), Failure> {
-    if !force && path.exists() {
-        return Err(Failure::Io(format!(
-            "`{}` exists; give --force to overwrite it",
-            path.display()
-        )));
-    }
-    Ok(())
+/// An output path refused or not written: a usage or IO error (exit 2).
+fn io(error: OutputError) -> Failure {
+    Failure::Io(error.to_string())
 }
 
 /// The progress bar and Ctrl-C flag of a sweep.
@@ -541,13 +659,22 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
             }
         }
     };
-    for path in [&args.out, &args.trajectories, &args.plot]
-        .into_iter()
-        .flatten()
-    {
-        check_new(path, args.force)?;
-    }
+    let mut outputs = Outputs::new();
+    outputs.input(path);
+    outputs.input(&spec.model);
+    let mut target = |p: &Option<PathBuf>| {
+        p.as_deref()
+            .map(|p| outputs.output(p, Some(args.force)))
+            .transpose()
+            .map_err(io)
+    };
+    let (out_target, trajectories_target, plot_target) = (
+        target(&args.out)?,
+        target(&args.trajectories)?,
+        target(&args.plot)?,
+    );
     if let Some(dir) = &args.trajectory_dir {
+        outputs.directory(dir, "point-").map_err(io)?;
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Io(format!("cannot create `{}`: {e}", dir.display())))?;
         let taken = std::fs::read_dir(dir)
@@ -591,13 +718,10 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
         bar: show.then(|| indicatif::ProgressBar::new(0)),
         interrupted,
     };
-    let create = |path: &Path| {
-        std::fs::File::create(path)
-            .map(std::io::BufWriter::new)
-            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))
-    };
-    let mut summary_file = args.out.as_deref().map(create).transpose()?;
-    let mut trajectory_file = args.trajectories.as_deref().map(create).transpose()?;
+    // Written beside their targets and renamed over them only when the sweep is done.
+    let create = |path: &Path| PendingFile::create(path).map_err(io);
+    let mut summary_file = out_target.as_deref().map(create).transpose()?;
+    let mut trajectory_file = trajectories_target.as_deref().map(create).transpose()?;
     let stdout = std::io::stdout();
     let mut stdout_lock = stdout.lock();
     let summary: &mut dyn Write = match summary_file.as_mut() {
@@ -623,13 +747,11 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
     if let Some(bar) = &progress.bar {
         bar.finish_and_clear();
     }
-    if let Some(mut f) = trajectory_file {
-        f.flush()
-            .map_err(|e| Failure::Io(format!("cannot write the trajectories: {e}")))?;
+    for file in [summary_file, trajectory_file].into_iter().flatten() {
+        file.commit().map_err(io)?;
     }
-    if let (Some(path), Some(svg)) = (&args.plot, &report.overlay) {
-        std::fs::write(path, svg)
-            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))?;
+    if let (Some(path), Some(svg)) = (&plot_target, &report.overlay) {
+        write_whole(path, svg.as_bytes()).map_err(io)?;
     }
     let o = report.outcome;
     let not_run = report.range.len() - o.completed;
@@ -656,7 +778,11 @@ fn sweep(args: &SweepArgs) -> Result<(), Failure> {
 }
 
 fn merge(out: &Path, parts: &[PathBuf], force: bool) -> Result<(), Failure> {
-    check_new(out, force)?;
+    let mut outputs = Outputs::new();
+    for part in parts {
+        outputs.input(part);
+    }
+    let target = outputs.output(out, Some(force)).map_err(io)?;
     let mut texts = Vec::with_capacity(parts.len());
     for part in parts {
         let text = std::fs::read_to_string(part)
@@ -665,8 +791,7 @@ fn merge(out: &Path, parts: &[PathBuf], force: bool) -> Result<(), Failure> {
     }
     let (merged, failed) =
         hydrobond::sweep::merge(&texts).map_err(|e| Failure::Io(e.to_string()))?;
-    std::fs::write(out, merged)
-        .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", out.display())))?;
+    write_whole(&target, merged.as_bytes()).map_err(io)?;
     let line = format!(
         "merged {} parts into {}: {} failed points",
         parts.len(),
@@ -679,12 +804,6 @@ fn merge(out: &Path, parts: &[PathBuf], force: bool) -> Result<(), Failure> {
     let mut stderr = std::io::stderr().lock();
     let _ = writeln!(stderr, "hydrobond: {line}");
     Ok(())
-}
-
-fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text)
-        .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))?;
-    print(&format!("wrote {}\n", path.display()))
 }
 
 fn plot(
@@ -738,22 +857,33 @@ fn draw(path: &Path, out_dir: &Path, no_causality: bool) -> Result<(), Failure> 
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| String::from("model"));
+    let mut outputs = Outputs::new();
+    outputs.input(path);
+    let dot = outputs
+        .output_in(out_dir, &format!("{stem}.dot"))
+        .map_err(io)?;
+    let svg = outputs
+        .output_in(out_dir, &format!("{stem}.svg"))
+        .map_err(io)?;
     std::fs::create_dir_all(out_dir)
         .map_err(|e| Failure::Io(format!("cannot create `{}`: {e}", out_dir.display())))?;
-    let outputs = [
-        (
-            out_dir.join(format!("{stem}.dot")),
-            report::dot(&checked.graph, causal),
-        ),
-        (
-            out_dir.join(format!("{stem}.svg")),
-            report::svg(&checked.graph, causal),
-        ),
+    let files = [
+        (dot, report::dot(&checked.graph, causal), "dot"),
+        (svg, report::svg(&checked.graph, causal), "svg"),
     ];
-    for (file, text) in outputs {
-        std::fs::write(&file, text)
-            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", file.display())))?;
-        print(&format!("wrote {}\n", file.display()))?;
+    for (file, text, extension) in files {
+        write_whole(&file, text.as_bytes()).map_err(io)?;
+        let shown = out_dir.join(format!("{stem}.{extension}"));
+        print(&format!("wrote {}\n", shown.display()))?;
     }
-    Ok(())
+    if checked.causal.report().is_valid() {
+        Ok(())
+    } else {
+        // Drawn anyway: the picture is how a designer finds the conflict.
+        Err(Failure::Model(format!(
+            "{}: the causality has conflicts; the drawing shows the strokes SCAP could assign \
+             (run `hydrobond check` for the conflicts and their causal paths)",
+            path.display()
+        )))
+    }
 }

@@ -81,6 +81,38 @@ fn short(v: f64) -> String {
     }
 }
 
+/// The physical check of a point's parameter values ([`crate::check_physical`]), when the
+/// study varies a parameter it can find fault with: a point with `B = 0` fails with the
+/// element named instead of giving numbers.
+#[allow(clippy::type_complexity)]
+fn physical_check<'a>(
+    derived: &'a Derived,
+    study: &'a Study,
+) -> Option<Box<dyn Fn(&[f64]) -> Option<String> + Sync + 'a>> {
+    let relevant = crate::physical_parameters(&derived.checked.graph);
+    let varied: Vec<(usize, &str)> = study
+        .axes()
+        .iter()
+        .enumerate()
+        .filter_map(|(i, a)| match &a.target {
+            design::Target::Parameter(name) => Some((i, name.as_str())),
+            design::Target::Initial(_) => None,
+        })
+        .collect();
+    if !varied.iter().any(|(_, name)| relevant.contains(*name)) {
+        return None;
+    }
+    Some(Box::new(move |values: &[f64]| {
+        let overrides = varied
+            .iter()
+            .filter_map(|&(i, name)| Some((name.to_string(), *values.get(i)?)))
+            .collect();
+        let faults = crate::check_physical(&derived.checked.graph, &overrides).err()?;
+        let messages: Vec<String> = faults.iter().map(ToString::to_string).collect();
+        Some(messages.join("; "))
+    }))
+}
+
 /// Run `study` (already resolved against `derived`'s state model), writing the summary CSV to
 /// `summary` chunk by chunk (so a cancelled sweep leaves the finished points written) and,
 /// with [`SweepSettings::trajectories`], every point's trajectory to `trajectories`.
@@ -156,8 +188,13 @@ pub fn sweep(
             .collect::<Vec<_>>()
             .join(", ")
     };
+    let physical = physical_check(derived, study);
     let reduce = |point: &design::Point, result: Result<Simulation, SimulateError>| {
         let k = point.index;
+        let result = match physical.as_ref().and_then(|check| check(&point.values)) {
+            Some(fault) => Err(SimulateError::Config(fault)),
+            None => result,
+        };
         let (row, ok) = layout.row(k, &point.values, &result);
         let sim = result.ok();
         let trajectory = settings
@@ -192,7 +229,8 @@ pub fn sweep(
     let sink = |k: usize, kept: Kept| -> Result<(), std::io::Error> {
         summary.write_all(kept.row.as_bytes())?;
         if let (Some(dir), Some(text)) = (&settings.trajectory_dir, &kept.own_file) {
-            std::fs::write(dir.join(format!("point-{k:0digits$}.csv")), text)?;
+            let file = dir.join(format!("point-{k:0digits$}.csv"));
+            crate::output::write_whole(&file, text.as_bytes()).map_err(std::io::Error::other)?;
         }
         if let (Some(out), Some(text)) = (trajectories.as_deref_mut(), &kept.trajectory) {
             out.write_all(text.as_bytes())?;

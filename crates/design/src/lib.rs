@@ -60,7 +60,7 @@ pub use optimize::{
 };
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
-pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
+pub use simulator::{RTOL_RANGE, RunInput, SimulationConfig, Simulator, SimulatorConfig};
 pub use study::{
     Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Fingerprint, Located, Location,
     Point, Position, Sample, SampleMethod, SolverKind, Spread, Steps, Study, StudyAxis, StudyError,

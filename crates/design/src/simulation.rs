@@ -111,6 +111,7 @@ mod tests {
                 stops: vec![],
                 stop: solve::StopReason::ReachedEnd,
                 stats: solve::Stats::default(),
+                warnings: vec![],
             },
             event_origins: vec![],
         };

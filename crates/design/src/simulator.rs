@@ -3,8 +3,9 @@
 use crate::error::SimulateError;
 use crate::rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 use crate::simulation::{Column, Simulation};
-use algebra::{StateModel, VariableKind};
+use algebra::{StateKind, StateModel, VariableKind};
 use codegen::{Backend, CompiledModel, ModelConfig, Workspace};
+use expr::units::Dimension;
 use serde::{Deserialize, Serialize};
 use solve::Solver;
 use std::collections::BTreeMap;
@@ -116,6 +117,7 @@ impl RunInput {
                 "at least 2 output points are needed".into(),
             ));
         }
+        self.check_solver()?;
         let values = self.parameters.iter().map(|(n, v)| ("parameter", n, *v));
         let values = values.chain(self.initial.iter().map(|(n, v)| ("initial value", n, *v)));
         for (what, name, value) in values {
@@ -130,6 +132,63 @@ impl RunInput {
         Ok(())
     }
 }
+
+impl RunInput {
+    /// The tolerances inside [`RTOL_RANGE`] and non-negative; RK4's step positive, finite and
+    /// within the step budget. Checked for every method: a tolerance the method ignores is
+    /// still a mistake worth naming.
+    fn check_solver(&self) -> Result<(), SimulateError> {
+        let config = |why: String| Err(SimulateError::Config(why));
+        fn values(t: &solve::Tolerance) -> &[f64] {
+            match t {
+                solve::Tolerance::Scalar(v) => std::slice::from_ref(v),
+                solve::Tolerance::PerState(v) => v,
+            }
+        }
+        let (low, high) = RTOL_RANGE;
+        if let Some(rtol) = values(&self.solve.rtol)
+            .iter()
+            .copied()
+            .find(|v| !(*v >= low && *v <= high))
+        {
+            return config(format!(
+                "rtol = {rtol:e} is outside the sensible range [{low:e}, {high}]: below it the \
+                 error test asks for more than double precision gives, above it there is no \
+                 error control"
+            ));
+        }
+        if let Some(atol) = values(&self.solve.atol)
+            .iter()
+            .copied()
+            .find(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return config(format!(
+                "atol = {atol}: the absolute tolerance must be finite and at least 0 (in the \
+                 states' SI units)"
+            ));
+        }
+        if let Solver::Rk4 { dt } = self.solver {
+            if !(dt.is_finite() && dt > 0.0) {
+                return config(format!(
+                    "the RK4 step dt = {dt} s must be positive and finite"
+                ));
+            }
+            let steps = (self.t_end / dt).ceil();
+            if steps > self.solve.max_steps as f64 {
+                return config(format!(
+                    "RK4 at dt = {dt:e} s needs {steps:e} steps to reach {} s, more than the \
+                     budget of {} steps; take a larger dt",
+                    self.t_end, self.solve.max_steps
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The relative tolerances a run accepts: from 10⁻¹³ (a few hundred ulps, about what double
+/// precision can resolve over a run) to 0.1 (beyond which an adaptive method controls nothing).
+pub const RTOL_RANGE: (f64, f64) = (1e-13, 0.1);
 
 /// A one-shot simulation's settings: a [`SimulatorConfig`] and a [`RunInput`] in one (what the
 /// CLI's `simulate` takes).
@@ -458,23 +517,35 @@ fn model_initial_state(
 }
 
 /// The SI unit of variable `name` (an output of the model or one of its inputs), empty when
-/// the model's units do not tell it.
+/// the model's units do not tell it, in the name people read: an effort of J is a torque,
+/// `N·m`, and a flow of s^-1 an angular speed, `rad/s` (SI writes both without the radian,
+/// which makes them look like an energy and a frequency).
 fn unit_of(model: &StateModel, name: &str) -> String {
-    let output = model
-        .outputs
-        .iter()
-        .find(|o| o.name == name)
-        .map(|o| o.dimension);
-    let state = || {
-        model
-            .states
-            .iter()
-            .find(|s| s.name == name)
-            .map(|s| s.dimension)
+    let output = model.outputs.iter().find(|o| o.name == name);
+    let state = || model.states.iter().find(|s| s.name == name);
+    let (dimension, kind) = match (output, state()) {
+        (Some(o), _) => (o.dimension, Some(o.kind)),
+        (None, Some(s)) => (
+            s.dimension,
+            match s.kind {
+                StateKind::CapacitorEffort => Some(VariableKind::Effort),
+                StateKind::InertiaFlow => Some(VariableKind::Flow),
+                _ => None,
+            },
+        ),
+        (None, None) => (None, None),
     };
-    output
-        .or_else(state)
-        .flatten()
-        .map(|d| d.to_string())
-        .unwrap_or_default()
+    let Some(dimension) = dimension else {
+        return String::new();
+    };
+    readable_unit(dimension, kind)
+}
+
+/// `dimension` as a unit symbol, with the rotational names for a torque and an angular speed.
+fn readable_unit(dimension: Dimension, kind: Option<VariableKind>) -> String {
+    match kind {
+        Some(VariableKind::Effort) if dimension == Dimension::ENERGY => "N·m".to_string(),
+        Some(VariableKind::Flow) if dimension == Dimension::FREQUENCY => "rad/s".to_string(),
+        _ => dimension.to_string(),
+    }
 }

@@ -78,21 +78,53 @@ impl fmt::Display for Diagnostic {
         )?;
         let number = loc.line.to_string();
         let gutter = " ".repeat(number.len());
-        // Tabs become single spaces so the caret lines up with the char column.
-        let text = loc.line_text.replace('\t', " ");
+        let (text, column, width) = clip(&loc.line_text, loc.column, loc.width);
         writeln!(f, "{gutter} |")?;
         writeln!(f, "{number} | {text}")?;
         write!(
             f,
             "{gutter} | {}{}",
-            " ".repeat(loc.column - 1),
-            "^".repeat(loc.width)
+            " ".repeat(column - 1),
+            "^".repeat(width)
         )?;
         if let Some(help) = &self.help {
             write!(f, "\n{gutter} = help: {help}")?;
         }
         Ok(())
     }
+}
+
+/// The most characters of a source line a diagnostic echoes; a longer line (a generated model
+/// may put 900 KB on one line) is cut to a window around the caret, marked with `…`.
+pub const MAX_ECHOED_LINE: usize = 160;
+
+/// `line` as echoed under a diagnostic, with the caret's 1-based char `column` and `width` in
+/// it: tabs as single spaces (so the caret lines up), and at most [`MAX_ECHOED_LINE`]
+/// characters around the caret.
+fn clip(line: &str, column: usize, width: usize) -> (String, usize, usize) {
+    let chars: Vec<char> = line
+        .chars()
+        .map(|c| if c == '\t' { ' ' } else { c })
+        .collect();
+    let column = column.max(1);
+    if chars.len() <= MAX_ECHOED_LINE {
+        return (chars.into_iter().collect(), column, width);
+    }
+    let context = MAX_ECHOED_LINE / 2;
+    let start = (column - 1).saturating_sub(context).min(chars.len());
+    let width = width.min(MAX_ECHOED_LINE - context);
+    let end = (column - 1 + width + context).min(chars.len()).max(start);
+    let mut text = String::new();
+    let mut column = column - start;
+    if start > 0 {
+        text.push('…');
+        column += 1;
+    }
+    text.extend(&chars[start..end]);
+    if end < chars.len() {
+        text.push('…');
+    }
+    (text, column, width)
 }
 
 /// Every diagnostic found in one pass over a model, in source order; the crate's error type.
@@ -217,6 +249,25 @@ impl Decorate for Diagnostic {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_line_is_clipped_around_the_caret() {
+        // issue 13: one diagnostic on a 900 KB line echoed all of it.
+        let mut text = String::from("param A = 1 m + ");
+        text.push_str(&"A + ".repeat(225_000));
+        let at = text.len();
+        text.push_str("Kx + 1\n");
+        let source = Source::new("m.hbm", &text);
+        let d = Diagnostic::new(&source, Span::new(at, at + 2), "unknown name `Kx`");
+        let shown = d.to_string();
+        assert!(shown.len() < 1_000, "{} bytes", shown.len());
+        let lines: Vec<&str> = shown.lines().collect();
+        assert!(lines[2].starts_with("1 | …A + A"), "{}", lines[2]);
+        assert!(lines[2].ends_with("Kx + 1"), "{}", lines[2]);
+        let caret = lines[3].chars().position(|c| c == '^').expect("a caret");
+        let under: String = lines[2].chars().skip(caret).take(2).collect();
+        assert_eq!(under, "Kx", "{shown}");
+    }
 
     #[test]
     fn display_shows_position_line_and_caret() {

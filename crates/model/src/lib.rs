@@ -70,7 +70,7 @@ mod parse;
 mod span;
 mod suggest;
 
-pub use diagnostic::{Diagnostic, Diagnostics};
+pub use diagnostic::{Diagnostic, Diagnostics, MAX_ECHOED_LINE};
 pub use document::{
     BondDecl, DerivedDecl, ElementDecl, InitDecl, InitValue, InputDecl, InputFunction, LawDecl,
     Model, ParamDecl, Point, Preference, Quantity, SignalDecl, SignalOf, TableDecl,

@@ -8,9 +8,14 @@ use crate::error::SolveError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub enum Solver {
     /// Classical 4th-order Runge–Kutta at a fixed step `dt` (seconds): the book's CSSL default,
-    /// for reproducing its runs. Tolerances are ignored; steps land on `t0 + k·dt`, on `t_end`,
-    /// on events and on the right-hand side's stop times (input corners, where a fixed step
-    /// across the corner would lose an order of accuracy), then continue on the lattice.
+    /// for reproducing its runs. Tolerances set no step; they only weight the norm in which
+    /// each step estimates `h·|λ|` of the fastest dynamics from its stages: beyond RK4's
+    /// stability limit for three steps in a row the solve stops with
+    /// [`SolveError::Unstable`](crate::SolveError::Unstable), and unresolved steps
+    /// (`h·|λ| > 1`) give a [`SolveWarning`](crate::SolveWarning) on the trajectory. Steps land
+    /// on `t0 + k·dt`, on `t_end`, on events and on the right-hand side's stop times (input
+    /// corners, where a fixed step across the corner would lose an order of accuracy), then
+    /// continue on the lattice.
     Rk4 {
         /// The step, in seconds.
         dt: f64,

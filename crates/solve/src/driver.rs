@@ -56,18 +56,50 @@ pub fn solve<R: Rhs + ?Sized>(
 }
 
 /// A uniform grid of `points` times from `t0` to `t_end` inclusive (at least two points).
+///
+/// From `t0 = 0` the times are the doubles nearest to the exact `t_end·k/(points − 1)`, with
+/// `t_end` read as the decimal it prints as: `uniform_grid(0.0, 0.5, 6)[3]` is `0.3`, which
+/// prints as `0.3`, not `0.30000000000000004`. (The quotient of two integers exact in a double
+/// is rounded once.) Otherwise, and when those integers exceed 2⁵³, `t0 + (t_end − t0)·k/(points − 1)`.
 pub fn uniform_grid(t0: f64, t_end: f64, points: usize) -> Vec<f64> {
     let points = points.max(2);
     let last = (points - 1) as f64;
+    let exact = if t0 == 0.0 {
+        decimal_grid(t_end, points)
+    } else {
+        None
+    };
+    let time = |k: usize| match exact {
+        Some((scale, denominator)) => (k as f64 * scale) / denominator,
+        None => t0 + (t_end - t0) * k as f64 / last,
+    };
     (0..points)
-        .map(|k| {
-            if k + 1 == points {
-                t_end
-            } else {
-                t0 + (t_end - t0) * (k as f64 / last)
-            }
-        })
+        .map(|k| if k + 1 == points { t_end } else { time(k) })
         .collect()
+}
+
+/// `t_end` as `m·10^(−e)` from its shortest decimal form, turned into the numerator scale `s`
+/// and denominator `d` of `t_k = k·s/d`, both integers exact in a double for every `k`.
+fn decimal_grid(t_end: f64, points: usize) -> Option<(f64, f64)> {
+    const EXACT: u128 = 1 << 53;
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return None;
+    }
+    let text = format!("{t_end:e}");
+    let (mantissa, exponent) = text.split_once('e')?;
+    let exponent: i32 = exponent.parse().ok()?;
+    let (whole, fraction) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    let m: u128 = format!("{whole}{fraction}").parse().ok()?;
+    let e = i32::try_from(fraction.len()).ok()? - exponent;
+    let steps = (points - 1) as u128;
+    let power = |n: i32| 10u128.checked_pow(u32::try_from(n).ok()?);
+    let (scale, denominator) = if e >= 0 {
+        (m, steps.checked_mul(power(e)?)?)
+    } else {
+        (m.checked_mul(power(-e)?)?, steps)
+    };
+    let exact = scale.checked_mul(steps)? <= EXACT && denominator <= EXACT;
+    exact.then_some((scale as f64, denominator as f64))
 }
 
 fn check_inputs(n: usize, x0: &[f64], grid: &[f64]) -> Result<(), SolveError> {
@@ -208,6 +240,7 @@ fn run<R: Rhs + ?Sized, S: Stepper>(
         stops: stop_times.reached(),
         stop,
         stats: ctx.stats,
+        warnings: stepper.warnings(),
     })
 }
 
@@ -298,6 +331,23 @@ mod tests {
         assert_eq!(g[3], 0.3);
         assert!((g[1] - 0.1).abs() < 1e-16);
         assert_eq!(uniform_grid(1.0, 2.0, 0), [1.0, 2.0]);
+    }
+
+    #[test]
+    fn uniform_grid_times_print_as_their_decimals() {
+        // issue 13: `0.3`, not `0.30000000000000004`.
+        // Each of these printed with a tail of 9s or 0…01 before.
+        assert_eq!(uniform_grid(0.0, 0.3, 4)[1].to_string(), "0.1");
+        assert_eq!(uniform_grid(0.0, 0.9, 11)[1].to_string(), "0.09");
+        assert_eq!(uniform_grid(0.0, 0.1, 501)[3].to_string(), "0.0006");
+        assert_eq!(uniform_grid(0.0, 0.3, 101)[17].to_string(), "0.051");
+        let grid = uniform_grid(0.0, 1.0, 501);
+        assert!(grid.windows(2).all(|w| w[1] > w[0]));
+        assert!(grid.iter().all(|t| t.to_string().len() <= 5), "{grid:?}");
+        // t_end with more digits than a double's integers hold falls back to the product.
+        let odd = uniform_grid(0.0, 1.0 / 3.0, 4);
+        assert_eq!(odd[3], 1.0 / 3.0);
+        assert!((odd[1] - 1.0 / 9.0).abs() < 1e-16);
     }
 
     #[test]

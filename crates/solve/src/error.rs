@@ -17,6 +17,10 @@ pub struct LastGood {
 
 impl fmt::Display for LastGood {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.values.iter().all(|v| v.is_finite()) {
+            // Never print numbers as "good" that are not.
+            return write!(f, "no finite state to report at t = {:e} s", self.t);
+        }
         write!(f, "last good state at t = {:e} s:", self.t)?;
         for (i, (name, value)) in self.names.iter().zip(&self.values).enumerate() {
             let sep = if i == 0 { " " } else { ", " };
@@ -80,6 +84,23 @@ pub enum SolveError {
         /// The last accepted point.
         last: LastGood,
     },
+    /// RK4's fixed step is beyond its stability limit for the model's fastest dynamics: the
+    /// estimate of `h·|λ|` from the stages stayed above 3 for three steps in a row. The run is
+    /// stopped before the blow-up, so the last good state is still the solution's.
+    #[error(
+        "RK4 is unstable at dt = {h:e} s from t = {t:e} s: the model's fastest dynamics have h·|λ| ≈ {ratio:.1}, beyond RK4's stability limit of about 2.8; take dt ≤ {:.1e} s (h·|λ| ≤ 1) or an adaptive solver (the stiff one for a model this stiff); {last}",
+        h / ratio
+    )]
+    Unstable {
+        /// Time the failing step started from.
+        t: f64,
+        /// The step.
+        h: f64,
+        /// The estimated `h·|λ|` of that step.
+        ratio: f64,
+        /// The last accepted point.
+        last: LastGood,
+    },
     /// The stiff method's iteration matrix `I/(hγ) − J` stayed singular after halving the step.
     #[error(
         "the iteration matrix I/(h·γ) − J is singular at t = {t:e} s even with h = {h:e} s; {last}"
@@ -130,6 +151,11 @@ pub(crate) enum Failure {
         t: f64,
         h: f64,
     },
+    Unstable {
+        t: f64,
+        h: f64,
+        ratio: f64,
+    },
 }
 
 impl Failure {
@@ -166,6 +192,7 @@ impl Failure {
             Self::StepTooSmall { t, h } => SolveError::StepSizeTooSmall { t, h, h_min, last },
             Self::TooManySteps { t } => SolveError::TooManySteps { t, max_steps, last },
             Self::Singular { t, h } => SolveError::SingularMatrix { t, h, last },
+            Self::Unstable { t, h, ratio } => SolveError::Unstable { t, h, ratio, last },
         }
     }
 }

@@ -94,7 +94,7 @@ pub use config::{Config, LinearSolver, Solver, Tolerance};
 pub use driver::{solve, uniform_grid};
 pub use error::{LastGood, SolveError};
 pub use events::{Direction, EventAction, EventRecord, EventSpec};
-pub use output::{StopReason, Trajectory};
+pub use output::{SolveWarning, StopReason, Trajectory};
 pub use rhs::{FnRhs, Rhs, RhsCall, RhsError};
 pub use stats::Stats;
 pub use tableau::{DOPRI5_TABLEAU, Dopri5Tableau, StageRow};

@@ -20,6 +20,44 @@ pub enum StopReason {
     },
 }
 
+/// Something a solve finished despite, which its caller should tell the user.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum SolveWarning {
+    /// RK4's fixed step did not resolve the model's fastest dynamics: on `steps` steps the
+    /// estimate of `h·|λ|` from the stages (see the `rk4` module) exceeded 1, at most `ratio`
+    /// at time `t`. The run stayed stable, but its numbers may be far from the solution.
+    Rk4Unresolved {
+        /// The step, in seconds.
+        dt: f64,
+        /// How many steps were unresolved.
+        steps: u64,
+        /// Where the ratio was largest, in seconds.
+        t: f64,
+        /// The largest ratio `h·|λ|`.
+        ratio: f64,
+    },
+}
+
+impl std::fmt::Display for SolveWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Rk4Unresolved {
+                dt,
+                steps,
+                t,
+                ratio,
+            } => write!(
+                f,
+                "RK4 at dt = {dt:e} s does not resolve the model's fastest dynamics on {steps} \
+                 steps (h·|λ| up to {ratio:.2} at t = {t:e} s; accurate needs about 1 or less): \
+                 the numbers may be far from the solution; take dt ≤ {:.1e} s or an adaptive \
+                 solver",
+                dt / ratio
+            ),
+        }
+    }
+}
+
 /// The solution on the requested grid, with the events met and the work it cost.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
@@ -43,6 +81,9 @@ pub struct Trajectory {
     pub stop: StopReason,
     /// Work counters.
     pub stats: Stats,
+    /// What the solve finished despite (RK4's unresolved steps), in the order found.
+    #[serde(default)]
+    pub warnings: Vec<SolveWarning>,
 }
 
 impl Trajectory {

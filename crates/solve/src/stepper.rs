@@ -201,4 +201,9 @@ pub(crate) trait Stepper {
     /// Discards the last accepted step: back to `(t_prev, x_prev)`, ready to step again (the
     /// driver does this to land a step on an event instead of stepping across it).
     fn rollback(&mut self);
+
+    /// What the solve should tell its caller although it finished (RK4's unresolved steps).
+    fn warnings(&self) -> Vec<crate::output::SolveWarning> {
+        Vec::new()
+    }
 }

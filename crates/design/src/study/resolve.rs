@@ -171,6 +171,17 @@ impl StudySpec {
                     ),
                 )
             })?;
+        let (low, high) = crate::RTOL_RANGE;
+        if !(self.rtol.value >= low && self.rtol.value <= high) {
+            return Err(StudyError::invalid(
+                &self.rtol.location,
+                "rtol",
+                format!(
+                    "the relative tolerance must be in [{low:e}, {high}], not {}",
+                    self.rtol.value
+                ),
+            ));
+        }
         for (key, tolerance) in [("rtol", &self.rtol), ("atol", &self.atol)] {
             if !(tolerance.value.is_finite() && tolerance.value > 0.0) {
                 return Err(StudyError::invalid(
