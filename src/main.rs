@@ -464,53 +464,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         ));
     }
     let derived = derive(&args.model)?;
-    let solver = match args.solver {
-        SolverChoice::Rk4 => solve::Solver::Rk4 {
-            dt: match &args.dt {
-                Some(dt) => seconds("dt", dt)?,
-                None => t_end / 1000.0,
-            },
-        },
-        SolverChoice::Dopri5 => solve::Solver::Dopri5,
-        SolverChoice::Stiff => solve::Solver::Stiff,
-    };
-    let plotted = if args.plot.is_none() {
-        0
-    } else if args.plot_vars.is_empty() {
-        derived.state.states.len()
-    } else {
-        args.plot_vars.len()
-    };
-    let bytes = usage::output_bytes(
-        args.points,
-        derived.state.states.len(),
-        derived.state.outputs.len() + derived.state.inputs.len(),
-        plotted,
-    );
-    usage::check_output_size(args.points, bytes, args.max_points, args.max_memory)
-        .map_err(Failure::Io)?;
-    let config = hydrobond::SimulationConfig {
-        t_end,
-        points: args.points,
-        solver,
-        solve: solve::Config {
-            rtol: solve::Tolerance::Scalar(args.rtol),
-            atol: solve::Tolerance::Scalar(args.atol),
-            ..solve::Config::default()
-        },
-        parameters: overrides(&derived, Target::Parameter, &args.params)?,
-        initial: overrides(&derived, Target::InitialValue, &args.inits)?,
-        backend: if args.interpreter {
-            hydrobond::codegen::Backend::Interpreter
-        } else {
-            hydrobond::codegen::Backend::Jit
-        },
-        ..hydrobond::SimulationConfig::default()
-    };
-    if let Err(faults) = hydrobond::check_physical(&derived.checked.graph, &config.parameters) {
-        let lines: Vec<String> = faults.iter().map(|f| format!("--param: {f}")).collect();
-        return Err(Failure::Io(lines.join("\n")));
-    }
+    let config = simulation_config(args, &derived, t_end)?;
     let sim = hydrobond::simulate(&derived, &config).map_err(|e| match e {
         hydrobond::SimulateError::UnknownParameter { .. }
         | hydrobond::SimulateError::NotAState { .. }
@@ -567,6 +521,63 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         sim.trajectory.events.len(),
         sim.trajectory.stops.len()
     ))
+}
+
+/// The run `simulate` makes: the solver, the size check before anything is allocated, the
+/// overrides with their units, and the physical check of the overridden values.
+fn simulation_config(
+    args: &SimulateArgs,
+    derived: &hydrobond::Derived,
+    t_end: f64,
+) -> Result<hydrobond::SimulationConfig, Failure> {
+    let solver = match args.solver {
+        SolverChoice::Rk4 => solve::Solver::Rk4 {
+            dt: match &args.dt {
+                Some(dt) => seconds("dt", dt)?,
+                None => t_end / 1000.0,
+            },
+        },
+        SolverChoice::Dopri5 => solve::Solver::Dopri5,
+        SolverChoice::Stiff => solve::Solver::Stiff,
+    };
+    let plotted = if args.plot.is_none() {
+        0
+    } else if args.plot_vars.is_empty() {
+        derived.state.states.len()
+    } else {
+        args.plot_vars.len()
+    };
+    let bytes = usage::output_bytes(
+        args.points,
+        derived.state.states.len(),
+        derived.state.outputs.len() + derived.state.inputs.len(),
+        plotted,
+    );
+    usage::check_output_size(args.points, bytes, args.max_points, args.max_memory)
+        .map_err(Failure::Io)?;
+    let config = hydrobond::SimulationConfig {
+        t_end,
+        points: args.points,
+        solver,
+        solve: solve::Config {
+            rtol: solve::Tolerance::Scalar(args.rtol),
+            atol: solve::Tolerance::Scalar(args.atol),
+            ..solve::Config::default()
+        },
+        parameters: overrides(derived, Target::Parameter, &args.params)?,
+        initial: overrides(derived, Target::InitialValue, &args.inits)?,
+        backend: if args.interpreter {
+            hydrobond::codegen::Backend::Interpreter
+        } else {
+            hydrobond::codegen::Backend::Jit
+        },
+        ..hydrobond::SimulationConfig::default()
+    };
+    if let Err(faults) = hydrobond::check_physical(&derived.checked.graph, &config.parameters) {
+        let lines: Vec<String> = faults.iter().map(|f| format!("--param: {f}")).collect();
+        return Err(Failure::Io(lines.join("\n")));
+    }
+    Ok(config)
 }
 
 /// An output path refused or not written: a usage or IO error (exit 2).

@@ -367,7 +367,8 @@ mod tests {
         std::fs::write(&model, "title x\n").expect("write");
         let mut outputs = Outputs::new();
         outputs.input(&model);
-        let other = dir.join(".").join("m.hbm");
+        std::fs::create_dir_all(dir.join("sub")).expect("a subdirectory");
+        let other = dir.join("sub").join("..").join("m.hbm");
         let error = outputs.output(&other, None).expect_err("refused");
         assert!(matches!(error, OutputError::IsInput { .. }), "{error}");
         assert!(error.to_string().contains("both resolve to"), "{error}");

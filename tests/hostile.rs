@@ -212,7 +212,7 @@ fn clap_errors_have_the_prefix_and_exit_two() {
 #[test]
 fn bad_option_values_are_usage_errors() {
     let model = Path::new("examples/valve_cylinder_load.hbm");
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 6] = [
         (&["--rtol", "0"], "rtol = 0e0 is outside"),
         (&["--rtol", "nan"], "rtol = NaN is outside"),
         (&["--rtol", "1e300"], "rtol = 1e300 is outside"),
@@ -222,15 +222,24 @@ fn bad_option_values_are_usage_errors() {
             "dt = 0 s must be positive",
         ),
         (&["--dt", "1 ms"], "--dt is the fixed step of --solver rk4"),
-        (&["--points", "100000000"], "--max-points 100000000"),
-        (
-            &["--points", "1000000", "--max-memory", "10"],
-            "--max-memory",
-        ),
     ];
     for (extra, expected) in cases {
         assert_usage(&simulate(model, extra), expected);
     }
+    // issue 13: 10⁸ points asked for about 35 GB; the limits are checked before allocating.
+    let points = |extra: &[&str]| {
+        let mut args = vec!["simulate", path(model), "--t-end", "1"];
+        args.extend_from_slice(extra);
+        hydrobond(&args)
+    };
+    assert_usage(
+        &points(&["--points", "100000000"]),
+        "raise the limit with --max-points 100000000",
+    );
+    assert_usage(
+        &points(&["--points", "1000000", "--max-memory", "10"]),
+        "more than the limit of 10 MiB",
+    );
     let negative = hydrobond(&["simulate", path(model), "--t-end", "-1"]);
     assert_usage(&negative, "--t-end -1: the end time must be positive");
 }

@@ -357,9 +357,24 @@ fn an_interrupted_sweep_keeps_the_finished_points() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("the sweep starts");
-    // Wait until the first chunk is written, then interrupt.
+    // Wait until the first chunk is written, then interrupt. The summary is written to a
+    // hidden temporary beside `s.csv` and renamed over it when the sweep ends (issue 13).
+    let partial = || {
+        std::fs::read_dir(&dir)
+            .into_iter()
+            .flatten()
+            .filter_map(Result::ok)
+            .filter(|e| {
+                e.file_name()
+                    .to_string_lossy()
+                    .starts_with(".s.csv.hydrobond-")
+            })
+            .map(|e| std::fs::read_to_string(e.path()).map_or(0, |t| t.lines().count()))
+            .max()
+            .unwrap_or(0)
+    };
     let started = std::time::Instant::now();
-    while std::fs::read_to_string(&out_path).map_or(0, |t| t.lines().count()) < 3 {
+    while partial() < 3 {
         assert!(started.elapsed().as_secs() < 120, "no rows written");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }

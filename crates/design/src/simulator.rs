@@ -338,9 +338,11 @@ impl Simulator {
     /// Integrate once with `input`.
     ///
     /// # Errors
-    /// An unknown parameter or state name, a non-finite value, unusable settings, a failure of
-    /// the compiled model's prelude or initial values, or the integrator's failure (which
-    /// names the state and the time).
+    /// An unknown parameter or state name, a non-finite value, unusable settings
+    /// ([`SimulateError::Config`]: an end time that is not positive, fewer than 2 points, an
+    /// `rtol` outside [`RTOL_RANGE`], a negative `atol`, an RK4 step that is not positive or
+    /// needs more steps than `max_steps`), a failure of the compiled model's prelude or
+    /// initial values, or the integrator's failure (which names the state and the time).
     pub fn run(&self, input: &RunInput) -> Result<Simulation, SimulateError> {
         self.runs.fetch_add(1, Ordering::Relaxed);
         input.check()?;

@@ -78,28 +78,30 @@ pub fn uniform_grid(t0: f64, t_end: f64, points: usize) -> Vec<f64> {
         .collect()
 }
 
-/// `t_end` as `m·10^(−e)` from its shortest decimal form, turned into the numerator scale `s`
-/// and denominator `d` of `t_k = k·s/d`, both integers exact in a double for every `k`.
+/// `t_end` as `m/10^e` with the fewest decimals `e` that give it back, as the numerator scale
+/// `m` and denominator `(points − 1)·10^e` of `t_k = k·m/((points − 1)·10^e)`, both integers
+/// exact in a double for every `k`; `None` when they are not (then the grid is a product).
+/// Found without formatting, so a run allocates nothing for it.
 fn decimal_grid(t_end: f64, points: usize) -> Option<(f64, f64)> {
-    const EXACT: u128 = 1 << 53;
+    const EXACT: f64 = 9_007_199_254_740_992.0; // 2⁵³
     if !(t_end.is_finite() && t_end > 0.0) {
         return None;
     }
-    let text = format!("{t_end:e}");
-    let (mantissa, exponent) = text.split_once('e')?;
-    let exponent: i32 = exponent.parse().ok()?;
-    let (whole, fraction) = mantissa.split_once('.').unwrap_or((mantissa, ""));
-    let m: u128 = format!("{whole}{fraction}").parse().ok()?;
-    let e = i32::try_from(fraction.len()).ok()? - exponent;
-    let steps = (points - 1) as u128;
-    let power = |n: i32| 10u128.checked_pow(u32::try_from(n).ok()?);
-    let (scale, denominator) = if e >= 0 {
-        (m, steps.checked_mul(power(e)?)?)
-    } else {
-        (m.checked_mul(power(-e)?)?, steps)
-    };
-    let exact = scale.checked_mul(steps)? <= EXACT && denominator <= EXACT;
-    exact.then_some((scale as f64, denominator as f64))
+    let steps = (points - 1) as f64;
+    let mut power = 1.0f64;
+    for _ in 0..=17 {
+        let m = (t_end * power).round();
+        if m > EXACT {
+            return None;
+        }
+        // Both exact and the quotient rounded once: t_end is the double nearest m/10^e.
+        if m / power == t_end {
+            let denominator = steps * power;
+            return (m * steps <= EXACT && denominator <= EXACT).then_some((m, denominator));
+        }
+        power *= 10.0;
+    }
+    None
 }
 
 fn check_inputs(n: usize, x0: &[f64], grid: &[f64]) -> Result<(), SolveError> {

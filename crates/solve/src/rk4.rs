@@ -122,7 +122,7 @@ fn step_ratio<R: Rhs + ?Sized>(
     ctx: &Ctx<'_, R>,
     x: &[f64],
     y4: &[f64],
-    [k2, k3, k4]: [&Vec<f64>; 3],
+    [k2, k3, k4]: [&[f64]; 3],
     h: f64,
 ) -> Option<f64> {
     let (rtol, atol) = (&ctx.settings.rtol, &ctx.settings.atol);
@@ -174,7 +174,13 @@ impl Stepper for Rk4 {
             *y = x + h * k;
         }
         ctx.eval(end_stage_time(t, h, target == t_end, t_end), tmp, k4)?;
-        let ratio = step_ratio(ctx, x, tmp, [&*k2, &*k3, &*k4], h);
+        let ratio = step_ratio(
+            ctx,
+            x,
+            tmp,
+            [k2.as_slice(), k3.as_slice(), k4.as_slice()],
+            h,
+        );
         let h6 = h / 6.0;
         for (i, y) in tmp.iter_mut().enumerate() {
             *y = x[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);

@@ -280,10 +280,12 @@ impl Rodas4 {
         };
         if first_non_finite(&self.jac).is_some() {
             // An infinite analytic slope at this very point (the strict orifice law at ΔP = 0,
-            // typically at rest at t = 0): the differences across it are finite, and the
-            // step-size control judges the result. Not for NaN (0/0 is a modelling error to
-            // report), nor when the differences themselves are not finite.
-            if !analytic || self.jac.iter().any(|v| v.is_nan()) {
+            // typically at rest at t = 0), or its 0/0 and 0·∞ forms (`x/ssqrt(P)`-like terms,
+            // `x·∂ssqrt(P)/∂P` with x = 0), which are NaN: f itself is finite there, so the
+            // differences across the point are finite, and the step-size control judges the
+            // result. Only when the differences are not finite either is an entry named, and
+            // then it is the difference Jacobian's: the entry that really is undefined.
+            if !analytic {
                 return Err(self.non_finite_jacobian(t));
             }
             ctx.stats.difference_fallbacks += 1;

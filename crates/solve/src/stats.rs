@@ -12,7 +12,8 @@ pub struct Stats {
     pub jacobian_calls: u64,
     /// Of [`jacobian_calls`](Self::jacobian_calls), those where the analytic (dense) Jacobian
     /// had a non-finite entry and forward differences were used instead: a law with an infinite
-    /// slope at the current point, such as the strict orifice law `ssqrt(ΔP)` at `ΔP = 0`.
+    /// slope at the current point, such as the strict orifice law `ssqrt(ΔP)` at `ΔP = 0`, or
+    /// the NaN of its 0/0 and 0·∞ forms.
     #[serde(default)]
     pub difference_fallbacks: u64,
     /// Dormand–Prince attempts whose six stages the right-hand side computed in one fused call

@@ -152,10 +152,11 @@ fn rhs_errors_carry_their_message_time_and_last_state() {
     }
 }
 
-/// An analytic Jacobian with a NaN entry.
-struct BadJacobian;
+/// An analytic Jacobian with a NaN entry (a 0/0 the way `x/ssqrt(P)` gives one at rest), of a
+/// right-hand side whose values are finite.
+struct NanJacobian;
 
-impl Rhs for BadJacobian {
+impl Rhs for NanJacobian {
     fn n_states(&self) -> usize {
         2
     }
@@ -173,9 +174,52 @@ impl Rhs for BadJacobian {
 }
 
 #[test]
-fn non_finite_jacobian_names_the_entry() {
+fn a_nan_jacobian_entry_falls_back_to_differences() {
+    // issue 13: NaN entries used to stop the run although f was finite.
+    let grid = solve::uniform_grid(0.0, 1.0, 11);
+    let run = solve(
+        &NanJacobian,
+        &[1.0, 1.0],
+        &grid,
+        Solver::Stiff,
+        &Config::default(),
+    );
+    let Ok(run) = run else { panic!("{run:?}") };
+    assert_eq!(run.stats.difference_fallbacks, run.stats.jacobian_calls);
+    let last = run.final_state().unwrap_or_default();
+    let exact = (-1.0f64).exp();
+    assert!(
+        (last[0] - exact).abs() < 1e-5 && (last[1] - exact).abs() < 1e-5,
+        "{last:?}"
+    );
+}
+
+/// A NaN analytic entry whose differences are not finite either: `dv/dt` jumps from −1.7e308
+/// to +1.7e308 across `P = 1`, so `∂(dv/dt)/∂P` overflows.
+struct UndefinedSlope;
+
+impl Rhs for UndefinedSlope {
+    fn n_states(&self) -> usize {
+        2
+    }
+    fn eval(&self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), RhsError> {
+        let jump = if x[0] > 1.0 { 1.7e308 } else { -1.7e308 };
+        dx.copy_from_slice(&[0.0, jump]);
+        Ok(())
+    }
+    fn jacobian(&self, _t: f64, _x: &[f64], j: &mut [f64]) -> Option<Result<(), RhsError>> {
+        j.copy_from_slice(&[0.0, f64::NAN, f64::NAN, 0.0]);
+        Some(Ok(()))
+    }
+    fn state_names(&self) -> Vec<String> {
+        vec!["P".into(), "v".into()]
+    }
+}
+
+#[test]
+fn non_finite_jacobian_names_the_undefined_entry() {
     let err = solve(
-        &BadJacobian,
+        &UndefinedSlope,
         &[1.0, 1.0],
         &[0.0, 1.0],
         Solver::Stiff,
@@ -184,6 +228,7 @@ fn non_finite_jacobian_names_the_entry() {
     let Err(SolveError::NonFinite { quantity, t, .. }) = &err else {
         panic!("{err:?}")
     };
+    // Not ∂(dP/dt)/∂v, the first NaN of the analytic Jacobian: that slope is 0.
     assert_eq!(quantity, "Jacobian entry ∂(dv/dt)/∂P");
     assert_eq!(*t, 0.0);
 }
