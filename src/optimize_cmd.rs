@@ -1,7 +1,8 @@
 //! `hydrobond optimize STUDY.toml` and `simulate --params FILE`: the command-line side of
 //! [`hydrobond::optimize`] (progress, outputs, exit codes).
 
-use crate::{Failure, check_new, derive, print};
+use crate::{Failure, derive, print};
+use hydrobond::output::{Outputs, write_whole};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -64,9 +65,17 @@ pub(crate) fn optimize(args: &OptimizeArgs) -> Result<(), Failure> {
         .plot
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{stem}.svg")));
-    for path in [&history, &best, &plot] {
-        check_new(path, args.force)?;
-    }
+    // Refuse, before anything runs, an output that is an input or another output (symlinks
+    // followed), or that exists without --force; each is written whole through a temporary.
+    let mut outputs = Outputs::new();
+    outputs.input(&args.study);
+    outputs.input(spec.model());
+    let io = |e: hydrobond::output::OutputError| Failure::Io(e.to_string());
+    let targets = [
+        outputs.output(&history, Some(args.force)).map_err(io)?,
+        outputs.output(&best, Some(args.force)).map_err(io)?,
+        outputs.output(&plot, Some(args.force)).map_err(io)?,
+    ];
     let derived = derive(spec.model())?;
     let study = spec.resolve(&derived.state).map_err(usage)?;
     let show = !args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr());
@@ -95,13 +104,11 @@ pub(crate) fn optimize(args: &OptimizeArgs) -> Result<(), Failure> {
         ) => Failure::Model(format!("{}: {e}", args.study.display())),
         _ => Failure::Io(format!("{}: {e}", args.study.display())),
     })?;
-    for (path, text) in [
-        (&history, &report.history_csv),
-        (&best, &report.parameter_file),
-        (&plot, &report.plot),
-    ] {
-        std::fs::write(path, text)
-            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", path.display())))?;
+    for (path, text) in targets
+        .iter()
+        .zip([&report.history_csv, &report.parameter_file, &report.plot])
+    {
+        write_whole(path, text.as_bytes()).map_err(io)?;
     }
     print(&summary(&study, &report, [&history, &best, &plot]))?;
     let o = &report.outcome;

@@ -65,7 +65,7 @@ pub use optimize::{
 };
 pub use rhs::{CompiledRhs, FUSE_AFTER_CALLS, fused_tableau};
 pub use simulation::{Column, Simulation};
-pub use simulator::{RunInput, SimulationConfig, Simulator, SimulatorConfig};
+pub use simulator::{RTOL_RANGE, RunInput, SimulationConfig, Simulator, SimulatorConfig};
 pub use study::{
     Axis, AxisValues, Bounds, CliStudy, DEFAULT_MAX_POINTS, Design, Feature, Fingerprint,
     ImplicitConstraint, Located, Location, OptimizationSpec, OptimizationStudy, Point, Position,
