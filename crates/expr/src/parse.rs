@@ -161,8 +161,20 @@ fn lex(text: &str) -> Result<Vec<Token>, ParseError> {
                 span: start..i,
             });
         } else if c.is_ascii_alphabetic() || c == b'_' {
-            while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+            let ident = |i: &mut usize| {
+                while *i < bytes.len() && (bytes[*i].is_ascii_alphanumeric() || bytes[*i] == b'_') {
+                    *i += 1;
+                }
+            };
+            ident(&mut i);
+            // A dotted name (`RV1.Pset`), the name of a variable inside a component instance.
+            while bytes.get(i) == Some(&b'.')
+                && bytes
+                    .get(i + 1)
+                    .is_some_and(|b| b.is_ascii_alphabetic() || *b == b'_')
+            {
                 i += 1;
+                ident(&mut i);
             }
             tokens.push(Token {
                 tok: Tok::Ident(text[start..i].to_string()),
@@ -591,6 +603,17 @@ mod tests {
         );
         assert!(e.message.ends_with("tanh, if; tables: cd"), "{}", e.message);
         assert_eq!(e.span, 0..3);
+    }
+
+    #[test]
+    fn dotted_names_are_one_variable() {
+        let mut p = ExprPool::new();
+        let e = p.parse("RV1.Pset*2 + Pump.RV.x_1 - 1.5").unwrap();
+        let vars: Vec<String> = p.free_vars(e).into_iter().collect();
+        assert_eq!(vars, ["Pump.RV.x_1", "RV1.Pset"]);
+        // A dot not followed by a letter is not part of a name.
+        assert!(p.parse("a.5").is_err());
+        assert!(p.parse("a. b").is_err());
     }
 
     #[test]

@@ -66,8 +66,12 @@ const KEYWORDS: [&str; 50] = [
 ];
 
 /// A variable name as a Rust identifier: keywords become raw identifiers (`r#type`), and the
-/// names that cannot be raw (`self`, `Self`, `super`, `crate`, `_`) get a trailing `_`.
+/// names that cannot be raw (`self`, `Self`, `super`, `crate`, `_`) get a trailing `_`; the dots
+/// of a component instance's dotted name become `__` (`RV1.Pset` is `RV1__Pset`).
 pub fn rust_ident(name: &str) -> String {
+    if name.contains('.') {
+        return name.replace('.', "__");
+    }
     match name {
         "self" | "Self" | "super" | "crate" | "_" => format!("{name}_"),
         _ if KEYWORDS.contains(&name) => format!("r#{name}"),

@@ -25,10 +25,25 @@ pub struct Diagnostic {
     pub message: String,
     /// What to try.
     pub help: Option<String>,
+    /// Secondary positions, like rustc's notes: for a problem inside a component, the `use`
+    /// statement of each enclosing instance, innermost first.
+    pub notes: Vec<Note>,
+}
+
+/// A secondary position of a [`Diagnostic`]: what it is, and where.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Note {
+    /// What the position is (`in instance `RV2` of component `ReliefValve``).
+    pub message: String,
+    /// Line, column and source line, when known.
+    pub location: Option<Location>,
 }
 
 impl Diagnostic {
     /// A diagnostic at `span` of `source`.
+    ///
+    /// A span written inside a component ([`Span::scope`] > 0) gets a [`Note`] at the `use`
+    /// statement of its instance, and of every instance around that one.
     pub fn new(source: &Source, span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             path: source.path.clone(),
@@ -36,6 +51,7 @@ impl Diagnostic {
             element: None,
             message: message.into(),
             help: None,
+            notes: use_site_notes(source, span),
         }
     }
 
@@ -62,34 +78,70 @@ impl Diagnostic {
     }
 }
 
+/// The notes at the `use` statements of the instances around `span`, innermost first.
+fn use_site_notes(source: &Source, span: Span) -> Vec<Note> {
+    let mut notes = Vec::new();
+    let mut scope = span.scope();
+    // Each step goes to the parent's scope; the bound guards against a malformed table.
+    while scope > 0 && notes.len() < source.scopes.len() {
+        let Some(instance) = source.scopes.get(scope) else {
+            break;
+        };
+        notes.push(Note {
+            message: format!(
+                "in `{}`, an instance of component `{}`, used here",
+                instance.prefix, instance.component
+            ),
+            location: source.locate(instance.use_span),
+        });
+        scope = instance.use_span.scope();
+    }
+    notes
+}
+
+/// `path:line:col: LEVEL: message` and the source line with a caret under the span.
+fn snippet(
+    f: &mut fmt::Formatter<'_>,
+    path: &str,
+    level: &str,
+    message: &str,
+    loc: Option<&Location>,
+) -> Result<String, fmt::Error> {
+    let Some(loc) = loc else {
+        write!(f, "{path}: {level}: {message}")?;
+        return Ok("  ".to_string());
+    };
+    writeln!(f, "{path}:{}:{}: {level}: {message}", loc.line, loc.column)?;
+    let number = loc.line.to_string();
+    let gutter = " ".repeat(number.len());
+    // Tabs become single spaces so the caret lines up with the char column.
+    let text = loc.line_text.replace('\t', " ");
+    writeln!(f, "{gutter} |")?;
+    writeln!(f, "{number} | {text}")?;
+    write!(
+        f,
+        "{gutter} | {}{}",
+        " ".repeat(loc.column - 1),
+        "^".repeat(loc.width)
+    )?;
+    Ok(format!("{gutter} "))
+}
+
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let Some(loc) = &self.location else {
-            write!(f, "{}: error: {}", self.path, self.message)?;
-            if let Some(help) = &self.help {
-                write!(f, "\n  = help: {help}")?;
-            }
-            return Ok(());
-        };
-        writeln!(
+        let gutter = snippet(
             f,
-            "{}:{}:{}: error: {}",
-            self.path, loc.line, loc.column, self.message
+            &self.path,
+            "error",
+            &self.message,
+            self.location.as_ref(),
         )?;
-        let number = loc.line.to_string();
-        let gutter = " ".repeat(number.len());
-        // Tabs become single spaces so the caret lines up with the char column.
-        let text = loc.line_text.replace('\t', " ");
-        writeln!(f, "{gutter} |")?;
-        writeln!(f, "{number} | {text}")?;
-        write!(
-            f,
-            "{gutter} | {}{}",
-            " ".repeat(loc.column - 1),
-            "^".repeat(loc.width)
-        )?;
+        for note in &self.notes {
+            f.write_str("\n")?;
+            snippet(f, &self.path, "note", &note.message, note.location.as_ref())?;
+        }
         if let Some(help) = &self.help {
-            write!(f, "\n{gutter} = help: {help}")?;
+            write!(f, "\n{gutter}= help: {help}")?;
         }
         Ok(())
     }

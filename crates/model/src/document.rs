@@ -19,6 +19,9 @@ pub struct Model {
     /// The model's title (`title …`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub title: Option<String>,
+    /// Component definitions (`component NAME … end`), in file order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub components: Vec<ComponentDecl>,
     /// Parameters with a value (`param SP = 14 MPa`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub params: Vec<ParamDecl>,
@@ -43,6 +46,9 @@ pub struct Model {
     /// Initial values of states, in file order (`init Pa = Ps/2`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub inits: Vec<InitDecl>,
+    /// Component instances (`use ReliefValve AS RV1 (Pset = 20 MPa)`), in file order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub uses: Vec<UseDecl>,
     /// Where the model came from (never serialised).
     #[serde(skip)]
     pub source: Source,
@@ -183,7 +189,7 @@ pub struct InitDecl {
     pub value_span: Span,
 }
 
-/// The value of an `init`, read like the value of a `param`: a quantity when the text is a
+/// The value of an `init` or of a `use` argument, read like the value of a `param`: a quantity when the text is a
 /// number with an optional unit (`7 MPa`, `0`), an expression of parameters and derived
 /// parameters otherwise (`Ps/2`, numbers in it plain SI).
 ///
@@ -474,6 +480,202 @@ impl SignalOf {
     }
 }
 
+/// `component NAME … end`: a reusable sub-model with typed ports and parameters (book Ch. 7,
+/// composing a circuit "the way the hardware is assembled").
+///
+/// Its body is ordinary elements, bonds, signals, `init`s and further `use`s; its `param`s are
+/// its parameters, with their defaults; an instance (`use`) overrides them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentDecl {
+    /// The component's name, as `use` writes it.
+    pub name: String,
+    /// The comment on the `component` line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Its ports, in order.
+    #[serde(default)]
+    pub ports: Vec<PortDecl>,
+    /// Its parameters and their defaults.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<ParamDecl>,
+    /// Its derived parameters, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub derived: Vec<DerivedDecl>,
+    /// Its elements (inline junctions where first used).
+    #[serde(default)]
+    pub elements: Vec<ElementDecl>,
+    /// Its power bonds, one per link.
+    #[serde(default)]
+    pub bonds: Vec<BondDecl>,
+    /// Its signals, one per target.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub signals: Vec<SignalDecl>,
+    /// Initial values of its states.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inits: Vec<InitDecl>,
+    /// The instances of other components it is built from.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub uses: Vec<UseDecl>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+}
+
+/// `port NAME: DOMAIN at ELEMENT [effort / flow] [requires effort|flow]`: where a component
+/// is bonded from outside.
+///
+/// A port takes exactly one bond from outside, which the flattening bonds to `at`, an element
+/// of the component (usually a junction).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PortDecl {
+    /// The port's name; outside, `INST.NAME`.
+    pub name: String,
+    /// The energy domain of the bond it takes.
+    pub domain: Domain,
+    /// The element of the component the outside bond is bonded to (for a signal port, the
+    /// modulated element the signal enters).
+    pub at: String,
+    /// The port bond's effort name inside the component, if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<String>,
+    /// The port bond's flow name inside the component, if given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow: Option<String>,
+    /// The causality the component needs at this port, checked after SCAP.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub requires: Option<Requirement>,
+    /// The comment on the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The `at` element in the source.
+    #[serde(skip)]
+    pub at_span: Span,
+    /// The effort name in the source.
+    #[serde(skip)]
+    pub effort_span: Span,
+    /// The flow name in the source.
+    #[serde(skip)]
+    pub flow_span: Span,
+}
+
+/// The energy domain of a port (book Table 5.1): what its bond's effort and flow are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Domain {
+    /// Pressure and volumetric flowrate (Pa, m³/s).
+    Hydraulic,
+    /// Force and velocity (N, m/s): `mechanical` in model text.
+    Mechanical,
+    /// Torque and angular velocity (N·m, rad/s).
+    Rotational,
+    /// Voltage and current (V, A).
+    Electrical,
+    /// A signal: one variable, no power, into a modulated element.
+    Signal,
+}
+
+impl Domain {
+    /// Every domain, in the order the format lists them.
+    pub const ALL: [Domain; 5] = [
+        Domain::Hydraulic,
+        Domain::Mechanical,
+        Domain::Rotational,
+        Domain::Electrical,
+        Domain::Signal,
+    ];
+
+    /// The word used in model files.
+    pub fn word(self) -> &'static str {
+        match self {
+            Domain::Hydraulic => "hydraulic",
+            Domain::Mechanical => "mechanical",
+            Domain::Rotational => "rotational",
+            Domain::Electrical => "electrical",
+            Domain::Signal => "signal",
+        }
+    }
+
+    /// What the word means, for messages (`mechanical (translational: force and velocity)`).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Domain::Hydraulic => "hydraulic (pressure and flowrate)",
+            Domain::Mechanical => "mechanical translational (force and velocity)",
+            Domain::Rotational => "mechanical rotational (torque and angular velocity)",
+            Domain::Electrical => "electrical (voltage and current)",
+            Domain::Signal => "a signal (no power)",
+        }
+    }
+}
+
+/// The causality a component needs at a port (seed-components.md §4.3: an induction motor's
+/// shaft needs its speed returned).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Requirement {
+    /// `requires effort`: what is connected sets the effort; the component returns the flow.
+    Effort,
+    /// `requires flow`: what is connected sets the flow; the component returns the effort.
+    Flow,
+}
+
+impl Requirement {
+    /// The word used in model files.
+    pub fn word(self) -> &'static str {
+        match self {
+            Requirement::Effort => "effort",
+            Requirement::Flow => "flow",
+        }
+    }
+}
+
+/// `use COMPONENT AS INST (param = value, …)`: one instance of a component.
+///
+/// Its names are the component's with the prefix `INST.` (`RV1.Rr`, `RV1.Qr`); outside it is
+/// bonded to `INST.port`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UseDecl {
+    /// The component used.
+    pub component: String,
+    /// The instance's name, the prefix of its names.
+    pub name: String,
+    /// Parameter values, overriding the component's defaults.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub args: Vec<UseArg>,
+    /// The comment on the line, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The component name in the source.
+    #[serde(skip)]
+    pub component_span: Span,
+    /// The instance name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+}
+
+/// `param = value` in a `use`: a quantity (a parameter of the instance, overridable with
+/// `--param INST.param=…`) or an expression of the enclosing model's parameters (a derived
+/// parameter of the instance).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UseArg {
+    /// The component's parameter.
+    pub name: String,
+    /// Its value in this instance.
+    pub value: InitValue,
+    /// The name in the source.
+    #[serde(skip)]
+    pub name_span: Span,
+    /// The value in the source; expression error offsets are relative to it.
+    #[serde(skip)]
+    pub value_span: Span,
+}
+
 impl Model {
     /// The model as pretty-printed JSON (the format's exact JSON equivalent).
     pub fn to_json(&self) -> String {
@@ -495,12 +697,14 @@ impl Model {
         let source = Source {
             path: path.to_string(),
             text: Some(text.to_string()),
+            scopes: Vec::new(),
         };
         match serde_json::from_str::<Model>(text) {
             Ok(mut model) => {
                 model.source = Source {
                     path: path.to_string(),
                     text: None,
+                    scopes: Vec::new(),
                 };
                 Ok(model)
             }

@@ -198,6 +198,32 @@ impl<'a> Cursor<'a> {
         Some((rest[..len].to_string(), Span::new(start, self.pos)))
     }
 
+    /// A dotted name `RV.inlet` (`INST.port`, `RV.b1`, `Pump.RV.Qr`), or a plain identifier,
+    /// after whitespace; no space may sit around a dot.
+    pub(crate) fn path(&mut self) -> Option<(String, Span)> {
+        let first = self.ident()?;
+        Some(self.extend_path(first))
+    }
+
+    /// Extend a name just read by any `.ident` parts that follow it directly.
+    pub(crate) fn extend_path(&mut self, (mut name, span): (String, Span)) -> (String, Span) {
+        let start = span.range().map_or(self.pos, |r| r.start);
+        loop {
+            let rest = self.remaining();
+            let Some(after) = rest.strip_prefix('.') else {
+                break;
+            };
+            if !after.starts_with(is_ident_start) {
+                break;
+            }
+            let len = after.find(|c| !is_ident_char(c)).unwrap_or(after.len());
+            name.push('.');
+            name.push_str(&after[..len]);
+            self.pos += 1 + len;
+        }
+        (name, Span::new(start, self.pos))
+    }
+
     /// A word: an identifier or a run of digits (element kinds `0` and `1`).
     pub(crate) fn word(&mut self) -> Option<(String, Span)> {
         self.skip_ws();
@@ -299,6 +325,35 @@ impl<'a> Cursor<'a> {
             span,
             unit_span,
         })
+    }
+
+    /// The text up to the next `,` or `)` outside brackets (or the end), trimmed, and its span.
+    pub(crate) fn until_separator(&mut self) -> (&'a str, Span) {
+        self.skip_ws();
+        let rest = self.remaining();
+        let mut depth = 0usize;
+        let mut len = rest.len();
+        for (i, c) in rest.char_indices() {
+            match c {
+                '(' | '[' => depth += 1,
+                ')' | ']' if depth > 0 => depth -= 1,
+                ',' | ')' if depth == 0 => {
+                    len = i;
+                    break;
+                }
+                _ => {}
+            }
+        }
+        let text = rest[..len].trim_end();
+        let start = self.pos;
+        self.pos += len;
+        (text, Span::new(start, start + text.len()))
+    }
+
+    /// A cursor over the bytes of `span` of the same text (empty if the span has no range).
+    pub(crate) fn over(&self, span: Span) -> Cursor<'a> {
+        let range = span.range().unwrap_or(self.pos..self.pos);
+        Cursor::new(self.text, range.start, range.end.min(self.text.len()))
     }
 
     /// Everything left, trimmed, and its span.

@@ -65,17 +65,21 @@
 mod build;
 mod diagnostic;
 mod document;
+mod flatten;
 mod lexer;
 mod parse;
 mod span;
 mod suggest;
 
+pub use diagnostic::Note;
 pub use diagnostic::{Diagnostic, Diagnostics};
 pub use document::{
-    BondDecl, DerivedDecl, ElementDecl, InitDecl, InitValue, InputDecl, InputFunction, LawDecl,
-    Model, ParamDecl, Point, Preference, Quantity, SignalDecl, SignalOf, TableDecl,
+    BondDecl, ComponentDecl, DerivedDecl, Domain, ElementDecl, InitDecl, InitValue, InputDecl,
+    InputFunction, LawDecl, Model, ParamDecl, Point, PortDecl, Preference, Quantity, Requirement,
+    SignalDecl, SignalOf, TableDecl, UseArg, UseDecl,
 };
-pub use span::{Location, Source, Span};
+pub use flatten::{Flattened, JunctionMerge, PortConnection};
+pub use span::{Location, Scope, Source, Span};
 
 use std::path::Path;
 
@@ -109,6 +113,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model, Diagnostics> {
         let source = Source {
             path: name.clone(),
             text: None,
+            scopes: Vec::new(),
         };
         Diagnostics(vec![
             Diagnostic::new(
@@ -128,8 +133,18 @@ impl Model {
     /// [`graph::BondGraph::validate`] and map its errors back to the declarations at fault.
     ///
     /// Every problem is reported; the graph is returned only when there are none.
+    ///
+    /// A model with components is flattened first ([`Model::flatten`]).
     pub fn to_bond_graph(&self) -> Result<graph::BondGraph, Diagnostics> {
-        build::build(self)
+        self.flatten()?.to_bond_graph()
+    }
+
+    /// Flatten the model: expand every `use` into its component's elements, bonds and signals
+    /// with dotted names (`RV1.Rr`), bond `INST.port` to the element the port is at, check
+    /// ports (connected once, like domains) and component parameters, and merge adjacent like
+    /// junctions. A model without components flattens to itself, less its merged junctions.
+    pub fn flatten(&self) -> Result<Flattened, Diagnostics> {
+        flatten::flatten(self)
     }
 }
 

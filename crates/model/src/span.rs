@@ -10,19 +10,42 @@ use std::ops::Range;
 /// in code).
 ///
 /// Equality ignores spans: any two spans compare equal (see the module doc).
+///
+/// A span also names the scope it was written in: 0 for the model itself, or a component
+/// instance of [`Source::scopes`] (its text, its dotted prefix and its use site), so a
+/// diagnostic inside a component used twice can say which instance it is about.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Span {
     range: Option<(usize, usize)>,
+    scope: u32,
 }
 
 impl Span {
     /// No location.
-    pub const NONE: Span = Span { range: None };
+    pub const NONE: Span = Span {
+        range: None,
+        scope: 0,
+    };
 
     /// The bytes `start..end` of the source text.
     pub fn new(start: usize, end: usize) -> Span {
         Span {
             range: Some((start, end.max(start))),
+            scope: 0,
+        }
+    }
+
+    /// The index into [`Source::scopes`] of the instance this span was written in, 0 for the
+    /// model itself.
+    pub fn scope(self) -> usize {
+        self.scope as usize
+    }
+
+    /// The same bytes, in scope `scope` (an index into [`Source::scopes`]).
+    pub fn in_scope(self, scope: usize) -> Span {
+        Span {
+            range: self.range,
+            scope: u32::try_from(scope).unwrap_or(u32::MAX),
         }
     }
 
@@ -40,15 +63,17 @@ impl Span {
     /// expression); no location if this span has none.
     pub fn sub(self, offset: usize, len: usize) -> Span {
         match self.range {
-            Some((start, _)) => Span::new(start + offset, start + offset + len),
-            None => Span::NONE,
+            Some((start, _)) => {
+                Span::new(start + offset, start + offset + len).in_scope(self.scope())
+            }
+            None => Span::NONE.in_scope(self.scope()),
         }
     }
 
     /// The smallest span covering both (or whichever is known).
     pub fn to(self, other: Span) -> Span {
         match (self.range, other.range) {
-            (Some((a, b)), Some((c, d))) => Span::new(a.min(c), b.max(d)),
+            (Some((a, b)), Some((c, d))) => Span::new(a.min(c), b.max(d)).in_scope(self.scope()),
             (Some(_), None) => self,
             _ => other,
         }
@@ -73,6 +98,20 @@ pub struct Source {
     /// The text spans point into; `None` when spans are not byte offsets into a text (a model
     /// read from JSON or built in code).
     pub text: Option<String>,
+    /// The component instances of a flattened model ([`Model::flatten`](crate::Model::flatten)),
+    /// indexed by [`Span::scope`]; entry 0 is the model itself. Empty before flattening.
+    pub scopes: Vec<Scope>,
+}
+
+/// One component instance in a flattened model: where its names come from and where it is used.
+#[derive(Debug, Clone, Default)]
+pub struct Scope {
+    /// The dotted prefix of every name it declares (`RV1`, `Pump.RV`); empty for the model.
+    pub prefix: String,
+    /// The component it instantiates (`ReliefValve`).
+    pub component: String,
+    /// The `use` statement that made it, in its parent's scope ([`Span::scope`]).
+    pub use_span: Span,
 }
 
 impl PartialEq for Source {
@@ -101,6 +140,7 @@ impl Source {
         Source {
             path: path.into(),
             text: Some(text.into()),
+            scopes: Vec::new(),
         }
     }
 

@@ -213,12 +213,23 @@ impl<'m> Builder<'m> {
                     chosen.insert(root, (name, slot));
                 }
                 Some((first, first_slot)) if *first != name => {
-                    self.shared_name_conflict(
-                        bonds,
-                        &junction_of,
-                        (first, *first_slot),
-                        (&name, slot, span),
-                    );
+                    let first_span = written(&bonds[first_slot / 2], first_slot.is_multiple_of(2))
+                        .map_or(Span::NONE, |(_, s)| s);
+                    if first_span.scope() == span.scope() {
+                        self.shared_name_conflict(
+                            bonds,
+                            &junction_of,
+                            (first, *first_slot),
+                            (&name, slot, span),
+                        );
+                    } else if self.depth(span) < self.depth(first_span) {
+                        // Names written in different scopes for one variable: the outermost
+                        // (then the first) is its name, and the others read as it.
+                        self.aliases.insert(first.clone(), name.clone());
+                        chosen.insert(root, (name, slot));
+                    } else {
+                        self.aliases.insert(name, first.clone());
+                    }
                 }
                 Some(_) => {}
             }
@@ -257,6 +268,17 @@ impl<'m> Builder<'m> {
                 (name(2 * i), name(2 * i + 1))
             })
             .collect()
+    }
+
+    /// How deep in instances `span` was written: 0 in the model, 1 in `RV1`, 2 in `Pump.RV`.
+    fn depth(&self, span: Span) -> usize {
+        self.model.source.scopes.get(span.scope()).map_or(0, |s| {
+            if s.prefix.is_empty() {
+                0
+            } else {
+                s.prefix.split('.').count()
+            }
+        })
     }
 
     /// Union the variable slots junctions share, and note a junction of each shared slot.

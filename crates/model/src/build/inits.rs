@@ -23,16 +23,18 @@ const READS: &str = "an initial value may read parameters, derived parameters an
 impl Builder<'_> {
     pub(super) fn initial_values(&mut self) {
         let targets = self.init_targets();
-        let mut first: BTreeMap<&str, Span> = BTreeMap::new();
+        let mut first: BTreeMap<String, Span> = BTreeMap::new();
         for decl in &self.model.inits {
             if !self.check_identifier(&decl.name, decl.name_span, "state") {
                 continue;
             }
-            if !targets.contains(&decl.name) {
+            // A state named inside an instance may be known outside by another name.
+            let name = self.alias(&decl.name);
+            if !targets.contains(&name) {
                 self.unknown_init_target(decl, &targets);
                 continue;
             }
-            if let Some(&span) = first.get(decl.name.as_str()) {
+            if let Some(&span) = first.get(&name) {
                 let help = format!(
                     "`{}` is given its initial value{} already; keep one `init {}` line",
                     decl.name,
@@ -47,12 +49,12 @@ impl Builder<'_> {
                     .help(help);
                 continue;
             }
-            first.insert(&decl.name, decl.name_span);
+            first.insert(name.clone(), decl.name_span);
             let Some((value, dimension)) = self.init_value(decl) else {
                 continue;
             };
             let initial = InitialValue {
-                name: decl.name.clone(),
+                name,
                 value,
                 dimension,
                 description: decl.description.clone(),
@@ -127,6 +129,7 @@ impl Builder<'_> {
             }
             InitValue::Expression(text) => {
                 let id = self.parse_expr(text, decl.value_span, None)?;
+                let id = self.scoped(id, decl.value_span, &["t"]);
                 let mut ok = true;
                 for name in self.graph.exprs.free_vars(id) {
                     let kind = self.values.get(&name).map(|v| v.kind);

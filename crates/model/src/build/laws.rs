@@ -49,6 +49,9 @@ impl Builder<'_> {
             let Some(expr) = self.parse_expr(&law.expr, law.expr_span, Some(&decl.name)) else {
                 continue;
             };
+            let mut keep = vec!["t", "e", "f"];
+            keep.extend(reads.integral);
+            let expr = self.scoped(expr, law.expr_span, &keep);
             if !self.check_law_names(decl, law, expr, id, own.as_ref(), &reads) {
                 continue;
             }
@@ -90,7 +93,8 @@ impl Builder<'_> {
         (kind, symbol): (ElementKind, &str),
         own: Option<&Own>,
     ) -> Option<LawForm> {
-        let object = law.object.as_str();
+        let object = self.alias(&law.object);
+        let object = object.as_str();
         let is_effort =
             own.is_some_and(|o| object == o.effort) || object == "e" || object == "effort";
         let is_flow = own.is_some_and(|o| object == o.flow) || object == "f" || object == "flow";
@@ -391,8 +395,17 @@ fn expected_objects(kind: ElementKind, own: Option<&Own>) -> (Vec<String>, Strin
     (words, example)
 }
 
-/// The span of the first occurrence of identifier `name` in expression `text` at `span`.
+/// The span of the first occurrence of identifier `name` in expression `text` at `span`; for
+/// a name a component's prefix was put on (`RV1.Kx`), of its last part as written (`Kx`).
 pub(crate) fn name_span(text: &str, span: Span, name: &str) -> Span {
+    let found = first_occurrence(text, span, name);
+    if found.range() != span.range() || !name.contains('.') {
+        return found;
+    }
+    first_occurrence(text, span, name.rsplit('.').next().unwrap_or(name))
+}
+
+fn first_occurrence(text: &str, span: Span, name: &str) -> Span {
     let mut i = 0;
     while i < text.len() {
         let rest = &text[i..];

@@ -13,6 +13,7 @@ mod values;
 
 use crate::diagnostic::{Decorate, Diagnostics, Sink};
 use crate::document::Model;
+use crate::flatten::Flattened;
 use crate::span::Span;
 use graph::{BondGraph, BondId, ElementId};
 use std::collections::BTreeMap;
@@ -80,11 +81,17 @@ pub(crate) struct Builder<'m> {
     pub(crate) variables: BTreeMap<String, Variable>,
     /// Signal names into each element.
     pub(crate) signals_into: BTreeMap<ElementId, Vec<String>>,
+    /// Variable names that read as another: a name written inside an instance for a variable
+    /// the outside (or an earlier instance) names too.
+    pub(crate) aliases: BTreeMap<String, String>,
 }
 
-pub(crate) fn build(model: &Model) -> Result<BondGraph, Diagnostics> {
+/// Build a flattened model's bond graph.
+pub(crate) fn build_flat(flat: &Flattened) -> Result<BondGraph, Diagnostics> {
+    let model = &flat.model;
     let mut b = Builder {
         model,
+        aliases: flat.aliases.clone(),
         sink: Sink::new(&model.source),
         graph: BondGraph::new(),
         values: BTreeMap::new(),
@@ -181,9 +188,60 @@ impl Builder<'_> {
         }
     }
 
-    /// Check that `name` is an identifier; report and return false otherwise.
+    /// What `name` reads as: itself, or the name it is an alias of.
+    pub(crate) fn alias(&self, name: &str) -> String {
+        let mut current = name;
+        // Aliases point outwards, so a chain ends; the bound guards a malformed table.
+        for _ in 0..=self.aliases.len() {
+            match self.aliases.get(current) {
+                Some(next) if next != current => current = next,
+                _ => break,
+            }
+        }
+        current.to_string()
+    }
+
+    /// Rename the free variables of an expression written in the scope of `span`: a
+    /// component's names get its instance's prefix (`Pset` → `RV1.Pset`), except `keep` (the
+    /// time and a law's own shorthands), and aliases read as what they alias.
+    pub(crate) fn scoped(&mut self, expr: expr::ExprId, span: Span, keep: &[&str]) -> expr::ExprId {
+        let prefix = self
+            .model
+            .source
+            .scopes
+            .get(span.scope())
+            .map_or(String::new(), |s| s.prefix.clone());
+        if prefix.is_empty() && self.aliases.is_empty() {
+            return expr;
+        }
+        let renamed: Vec<(String, String)> = self
+            .graph
+            .exprs
+            .free_vars(expr)
+            .into_iter()
+            .filter(|name| !keep.contains(&name.as_str()))
+            .map(|name| {
+                let full = crate::flatten::prefixed(&prefix, &name);
+                let full = self.alias(&full);
+                (name, full)
+            })
+            .filter(|(name, full)| name != full)
+            .collect();
+        if renamed.is_empty() {
+            return expr;
+        }
+        self.graph.exprs.rename_vars(expr, |name| {
+            renamed
+                .iter()
+                .find(|(from, _)| from == name)
+                .map(|(_, to)| to.clone())
+        })
+    }
+
+    /// Check that `name` is an identifier, or a dotted name of identifiers made by flattening
+    /// (`RV1.Rr`); report and return false otherwise.
     pub(crate) fn check_identifier(&mut self, name: &str, span: Span, what: &str) -> bool {
-        if expr::is_identifier(name) {
+        if name.split('.').all(expr::is_identifier) {
             return true;
         }
         self.sink
@@ -198,11 +256,13 @@ impl Builder<'_> {
         if !self.check_identifier(name, span, what) {
             return false;
         }
-        if let Some((_, meaning)) = RESERVED.iter().find(|(r, _)| *r == name) {
+        // Inside a component the name as written is the last part (`RV1.t` was written `t`).
+        let local = name.rsplit('.').next().unwrap_or(name);
+        if let Some((_, meaning)) = RESERVED.iter().find(|(r, _)| *r == local) {
             self.sink
                 .error(
                     span,
-                    format!("`{name}` cannot name a {what}: it is {meaning}"),
+                    format!("`{local}` cannot name a {what}: it is {meaning}"),
                 )
                 .help("pick another name");
             return false;

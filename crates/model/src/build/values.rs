@@ -183,6 +183,7 @@ impl Builder<'_> {
             let Some(id) = self.parse_expr(&derived.expr, derived.expr_span, None) else {
                 continue;
             };
+            let id = self.scoped(id, derived.expr_span, &["t"]);
             let mut ok = true;
             for name in self.graph.exprs.free_vars(id) {
                 let value = self.values.get(&name).map(|v| v.kind);

@@ -182,7 +182,9 @@ impl Parser<'_> {
             return Err(expected(cursor, "an element name"));
         };
         if !word.starts_with(|c: char| c.is_ascii_digit()) {
-            return Ok(Node { name: word, span });
+            // `RV1.inlet`: a port of an instance.
+            let (name, span) = cursor.extend_path((word, span));
+            return Ok(Node { name, span });
         }
         if word != "0" && word != "1" {
             return Err(Syntax::new(
@@ -235,7 +237,7 @@ impl Parser<'_> {
         if of_keyword.as_ref().is_none_or(|(w, _)| w != "of") {
             return Err(expected(cursor, &format!("`of` after `{variable}`")));
         }
-        let Some((of, of_span)) = cursor.ident() else {
+        let Some((of, of_span)) = cursor.path() else {
             return Err(expected(
                 cursor,
                 &format!("the bond or junction whose {variable} the signal carries"),
@@ -246,7 +248,7 @@ impl Parser<'_> {
         }
         let mut targets = Vec::new();
         loop {
-            let Some(target) = cursor.ident() else {
+            let Some(target) = cursor.path() else {
                 return Err(expected(cursor, "the name of the modulated element"));
             };
             targets.push(target);

@@ -1,5 +1,6 @@
 //! The statement parser: logical lines into a [`Model`], collecting every syntax error.
 
+mod components;
 mod elements;
 mod values;
 
@@ -11,8 +12,19 @@ use crate::suggest::did_you_mean;
 use std::collections::BTreeMap;
 
 /// The statement keywords, in the order the format documents them.
-pub(crate) const KEYWORDS: [&str; 7] =
-    ["title", "param", "input", "table", "bond", "signal", "init"];
+pub(crate) const KEYWORDS: [&str; 11] = [
+    "title",
+    "param",
+    "input",
+    "table",
+    "bond",
+    "signal",
+    "init",
+    "component",
+    "port",
+    "use",
+    "end",
+];
 
 /// A syntax error that ends the statement it is in.
 pub(crate) struct Syntax {
@@ -62,6 +74,8 @@ pub(crate) struct Parser<'a> {
     pub(crate) model: Model,
     inline: Vec<InlineJunction>,
     title_span: Span,
+    /// The component being read, between `component` and `end`.
+    open: Option<components::Open>,
 }
 
 /// Parse model text; `path` names the file in diagnostics.
@@ -73,6 +87,7 @@ pub(crate) fn parse(path: &str, text: &str) -> Result<Model, Diagnostics> {
         model: Model::default(),
         inline: Vec::new(),
         title_span: Span::NONE,
+        open: None,
     };
     for line in &lexed.lines {
         let mut cursor = Cursor::new(&lexed.masked, line.start, line.end);
@@ -83,6 +98,7 @@ pub(crate) fn parse(path: &str, text: &str) -> Result<Model, Diagnostics> {
             }
         }
     }
+    parser.close_unended();
     parser.declare_inline_junctions();
     let Parser {
         sink, mut model, ..
@@ -97,15 +113,23 @@ impl Parser<'_> {
         let Some((word, span)) = cursor.word() else {
             return Err(expected(
                 cursor,
-                "a statement (title, param, input, table, bond, signal, init) or an element kind",
+                "a statement (title, param, input, table, bond, signal, init, component, use) or an element kind",
             ));
         };
         let description = line.comment.clone();
+        if self.open.is_some() && matches!(word.as_str(), "title" | "input" | "table" | "component")
+        {
+            return Err(components::not_in_component(&word, span));
+        }
         match word.as_str() {
             "title" => self.title(cursor, span),
             "param" => self.param(cursor, description),
             "input" => self.input(cursor, description),
             "table" => self.table(cursor, description),
+            "component" => self.component(cursor, span, description),
+            "port" => self.port(cursor, span, description),
+            "use" => self.use_statement(cursor, description),
+            "end" => self.end(cursor, span),
             "bond" => self.bond(cursor),
             "signal" => self.signal(cursor),
             "init" => self.init(cursor, description),
@@ -152,7 +176,7 @@ impl Parser<'_> {
 
     /// Turn the first inline use of each undeclared junction into a declaration, check that
     /// every inline use agrees with the declaration, and order elements by position.
-    fn declare_inline_junctions(&mut self) {
+    pub(crate) fn declare_inline_junctions(&mut self) {
         let mut declared: BTreeMap<String, (String, Span)> = self
             .model
             .elements

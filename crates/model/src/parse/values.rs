@@ -83,7 +83,13 @@ impl Parser<'_> {
         cursor: &mut Cursor<'_>,
         description: Option<String>,
     ) -> PResult<()> {
-        let (name, name_span) = name_and_equals(cursor, "init")?;
+        // An `init` may name a state inside an instance: `init RV1.x = 2 mm`.
+        let Some((name, name_span)) = cursor.path() else {
+            return Err(expected(cursor, "a name after `init`"));
+        };
+        if !cursor.eat("=") {
+            return Err(expected(cursor, &format!("`=` after `init {name}`")));
+        }
         let start = cursor.pos();
         if let Some(quantity) = cursor.quantity() {
             cursor.skip_ws();
