@@ -66,9 +66,27 @@ pub enum LoadError {
 
 /// Parse model text (`.hbm`, or JSON when `path` ends in `.json`), build the bond graph and
 /// assign causality.
+///
+/// A model with components is flattened first (dotted names, `model::Model::flatten`); after
+/// SCAP, a port whose declared causality (`requires flow`) its connection violates is a model
+/// diagnostic at the bond ([`LoadError::Model`]).
 pub fn check_source(path: &str, text: &str) -> Result<Checked, LoadError> {
-    let graph = model::build_source(path, text).map_err(LoadError::Model)?;
+    let model = model::parse_source(path, text).map_err(LoadError::Model)?;
+    let flat = model.flatten().map_err(LoadError::Model)?;
+    check_flat(&flat)
+}
+
+fn check_flat(flat: &model::Flattened) -> Result<Checked, LoadError> {
+    let graph = flat.to_bond_graph().map_err(LoadError::Model)?;
     let causal = causality::assign(&graph);
+    let report = causal.report();
+    flat.check_port_causality(|bond| {
+        report.bond(bond).map(|row| model::BondCausality {
+            effort_set_by: &row.effort_set_by,
+            flow_set_by: &row.flow_set_by,
+        })
+    })
+    .map_err(LoadError::Model)?;
     Ok(Checked { graph, causal })
 }
 
@@ -113,10 +131,11 @@ pub enum DeriveError {
 /// a value of the wrong dimension) is reported as a model diagnostic at that line
 /// ([`LoadError::Model`]), like the problems the model builder finds.
 pub fn derive_source(path: &str, text: &str) -> Result<Derived, DeriveError> {
-    let model = model::parse_source(path, text).map_err(LoadError::Model)?;
-    let graph = model.to_bond_graph().map_err(LoadError::Model)?;
-    let causal = causality::assign(&graph);
-    let checked = Checked { graph, causal };
+    let parsed = model::parse_source(path, text).map_err(LoadError::Model)?;
+    let flat = parsed.flatten().map_err(LoadError::Model)?;
+    let checked = check_flat(&flat)?;
+    // `init` lines are looked up by their flat (dotted) names.
+    let model = &flat.model;
     if !checked.causal.is_valid() {
         return Err(DeriveError::Conflicts {
             path: path.to_string(),

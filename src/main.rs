@@ -282,6 +282,10 @@ fn check(path: &Path, json: bool) -> Result<(), Failure> {
         print(&format!("{text}\n"))?;
     } else {
         print(&report.to_string())?;
+        // Storage that shares one variable on a junction: say which elements to lump.
+        for lumping in hydrobond::causality::lumping_suggestions(&checked.graph, report) {
+            print(&format!("{lumping}\n"))?;
+        }
     }
     if report.is_valid() {
         Ok(())

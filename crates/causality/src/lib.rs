@@ -91,12 +91,14 @@ mod build;
 mod causal_graph;
 mod conflicts;
 mod display;
+mod lumping;
 mod report;
 mod scap;
 mod topology;
 
 pub use causal_graph::{Basis, CausalGraph, Causality, Choice};
 pub use conflicts::MAX_PATH_BONDS;
+pub use lumping::{Lumping, lumping_suggestions};
 pub use report::{
     AlgebraicLoop, BondCausality, CausalityReport, Conflict, ConflictKind, LoopChoice,
     OverriddenPreference, Rule, StorageCausality, StorageKind,

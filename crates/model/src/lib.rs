@@ -78,7 +78,7 @@ pub use document::{
     InputFunction, LawDecl, Model, ParamDecl, Point, PortDecl, Preference, Quantity, Requirement,
     SignalDecl, SignalOf, TableDecl, UseArg, UseDecl,
 };
-pub use flatten::{Flattened, JunctionMerge, PortConnection};
+pub use flatten::{BondCausality, Flattened, JunctionMerge, PortConnection};
 pub use span::{Location, Scope, Source, Span};
 
 use std::path::Path;

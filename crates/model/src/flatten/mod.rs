@@ -252,9 +252,77 @@ pub(crate) fn prefixed(prefix: &str, name: &str) -> String {
     }
 }
 
+/// Who sets a bond's effort and flow after causality: the names of the two elements (the
+/// `effort_set_by` and `flow_set_by` of a causality report row).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BondCausality<'a> {
+    /// The element that sets the bond's effort.
+    pub effort_set_by: &'a str,
+    /// The element that sets the bond's flow.
+    pub flow_set_by: &'a str,
+}
+
 impl Flattened {
     /// Build the flat model's bond graph (see [`Model::to_bond_graph`]).
     pub fn to_bond_graph(&self) -> Result<graph::BondGraph, Diagnostics> {
         crate::build::build_flat(self)
+    }
+
+    /// Check the causality each port requires (`port shaft: rotational at Rm requires flow`)
+    /// against what SCAP gave its bond; `causality` answers for a flat bond name. A port whose
+    /// bond has no answer is not checked.
+    ///
+    /// Each violation is a diagnostic at the bond, with notes at the instance's `use` and at
+    /// the port's declaration.
+    pub fn check_port_causality<'a>(
+        &self,
+        causality: impl Fn(&str) -> Option<BondCausality<'a>>,
+    ) -> Result<(), Diagnostics> {
+        let mut found = Vec::new();
+        for port in &self.ports {
+            let (Some(requires), Some(row)) = (port.requires, causality(&port.bond)) else {
+                continue;
+            };
+            let (side, set_by) = match requires {
+                Requirement::Effort => ("effort", row.effort_set_by),
+                Requirement::Flow => ("flow", row.flow_set_by),
+            };
+            if set_by != port.inner {
+                continue;
+            }
+            let returned = if side == "flow" { "effort" } else { "flow" };
+            let message = format!(
+                "port `{}` of component `{}` requires its {side} from `{}`, but causality has `{}` set the {side} of bond `{}` and `{}` return the {returned}",
+                port.port_path(),
+                port.component,
+                port.outer,
+                port.inner,
+                port.bond,
+                port.outer
+            );
+            let help = match side {
+                "flow" => format!(
+                    "connect it to what sets a flow: an I in integral causality (a load inertia) or a flow source; `{}` must set the {returned}",
+                    port.outer
+                ),
+                _ => format!(
+                    "connect it to what sets an effort: a C in integral causality (an oil volume) or an effort source; `{}` must set the {returned}",
+                    port.outer
+                ),
+            };
+            let mut d = crate::Diagnostic::new(&self.model.source, port.span, message)
+                .with_element(port.inner.clone())
+                .with_help(help);
+            d.notes.push(crate::Note {
+                message: format!("`{}` is declared `requires {side}` here", port.port),
+                location: self.model.source.locate(port.port_span),
+            });
+            found.push(d);
+        }
+        if found.is_empty() {
+            Ok(())
+        } else {
+            Err(Diagnostics(found))
+        }
     }
 }
