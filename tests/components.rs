@@ -21,8 +21,10 @@ fn text(bytes: &[u8]) -> String {
 
 /// A fresh temporary directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("hydrobond-components-{name}-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "hydrobond-components-{name}-{}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     dir
@@ -76,7 +78,10 @@ fn two_instances_simulate_as_the_flat_model() {
     let (a, b) = (run(&components), run(&flat));
     let (pa, pb) = (a.column("P").unwrap(), b.column("P").unwrap());
     for (k, (x, y)) in pa.iter().zip(&pb).enumerate() {
-        assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "t[{k}]: {x} vs {y}");
+        assert!(
+            (x - y).abs() <= 1e-9 * y.abs().max(1.0),
+            "t[{k}]: {x} vs {y}"
+        );
     }
     let (q1, q1_flat) = (a.column("RV1.Qr").unwrap(), b.column("Qr1").unwrap());
     let (q2, q2_flat) = (a.column("RV2.Qr").unwrap(), b.column("Qr2").unwrap());
@@ -102,7 +107,12 @@ fn two_instances_simulate_as_the_flat_model() {
     // 3P = 10 MPa + 20 MPa + 44 MPa.
     let settled = 74e6 / 3.0;
     assert!((pa[300] - settled).abs() < 1e-4 * settled, "{}", pa[300]);
-    assert!((q1[300] + q2[300] - 1e-4).abs() < 1e-8, "{} {}", q1[300], q2[300]);
+    assert!(
+        (q1[300] + q2[300] - 1e-4).abs() < 1e-8,
+        "{} {}",
+        q1[300],
+        q2[300]
+    );
 }
 
 #[test]
@@ -110,7 +120,9 @@ fn dotted_names_reach_the_csv_header_param_and_init() {
     let dir = scratch("csv");
     let out = dir.join("run.csv").to_string_lossy().into_owned();
     let run = |extra: &[&str]| -> Vec<Vec<String>> {
-        let mut args = vec!["simulate", EXAMPLE, "--t-end", "3", "--points", "4", "--out", &out];
+        let mut args = vec![
+            "simulate", EXAMPLE, "--t-end", "3", "--points", "4", "--out", &out,
+        ];
         args.extend_from_slice(extra);
         let o = hydrobond(&args);
         assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
@@ -129,11 +141,22 @@ fn dotted_names_reach_the_csv_header_param_and_init() {
     assert!((last(&rows) - 74e6 / 3.0).abs() < 1e-3 * 74e6 / 3.0);
     // RV1 set to 25 MPa: (P − 25 MPa) + 2·(P − 22 MPa) = 10 MPa, so P = 79/3 MPa.
     let rows = run(&["--param", "RV1.Pset=25 MPa"]);
-    assert!((last(&rows) - 79e6 / 3.0).abs() < 1e-3 * 79e6 / 3.0, "{}", last(&rows));
+    assert!(
+        (last(&rows) - 79e6 / 3.0).abs() < 1e-3 * 79e6 / 3.0,
+        "{}",
+        last(&rows)
+    );
     let rows = run(&["--init", "P=7 MPa"]);
     assert!((rows[1][p].parse::<f64>().unwrap() - 7e6).abs() < 1.0);
     // An unknown dotted parameter is named.
-    let o = hydrobond(&["simulate", EXAMPLE, "--t-end", "1", "--param", "RV3.Pset=1 MPa"]);
+    let o = hydrobond(&[
+        "simulate",
+        EXAMPLE,
+        "--t-end",
+        "1",
+        "--param",
+        "RV3.Pset=1 MPa",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("RV3.Pset"), "{}", text(&o.stderr));
 }
@@ -160,7 +183,15 @@ bond S -> L.a
     );
     let out = dir.join("run.csv").to_string_lossy().into_owned();
     let o = hydrobond(&[
-        "simulate", &model, "--t-end", "0.1", "--points", "2", "--init", "L.Pl=5 MPa", "--out",
+        "simulate",
+        &model,
+        "--t-end",
+        "0.1",
+        "--points",
+        "2",
+        "--init",
+        "L.Pl=5 MPa",
+        "--out",
         &out,
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
@@ -177,21 +208,39 @@ fn a_sweep_varies_an_instance_parameter() {
     let dir = scratch("sweep");
     let out = dir.join("summary.csv").to_string_lossy().into_owned();
     let o = hydrobond(&[
-        "sweep", EXAMPLE, "--t-end", "3", "--vary", "RV1.Pset=20 MPa,25 MPa", "--output", "P",
-        "--out", &out, "--quiet",
+        "sweep",
+        EXAMPLE,
+        "--t-end",
+        "3",
+        "--vary",
+        "RV1.Pset=20 MPa,25 MPa",
+        "--output",
+        "P",
+        "--out",
+        &out,
+        "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let csv = std::fs::read_to_string(&out).unwrap();
     let mut lines = csv.lines().skip(1);
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert!(header.contains(&"RV1.Pset [Pa]"), "{header:?}");
-    let final_p = header.iter().position(|c| c.starts_with("P.final")).unwrap();
+    let final_p = header
+        .iter()
+        .position(|c| c.starts_with("P.final"))
+        .unwrap();
     let finals: Vec<f64> = lines
         .map(|l| l.split(',').nth(final_p).unwrap().parse().unwrap())
         .collect();
     assert_eq!(finals.len(), 2);
-    assert!((finals[0] - 74e6 / 3.0).abs() < 1e-3 * 74e6 / 3.0, "{finals:?}");
-    assert!((finals[1] - 79e6 / 3.0).abs() < 1e-3 * 79e6 / 3.0, "{finals:?}");
+    assert!(
+        (finals[0] - 74e6 / 3.0).abs() < 1e-3 * 74e6 / 3.0,
+        "{finals:?}"
+    );
+    assert!(
+        (finals[1] - 79e6 / 3.0).abs() < 1e-3 * 79e6 / 3.0,
+        "{finals:?}"
+    );
 }
 
 #[test]
@@ -239,7 +288,10 @@ fn a_port_causality_requirement_is_checked_after_scap() {
     );
     // Both places: the bond (line 9) and the port's declaration (line 2).
     assert!(stderr.contains("sprung.hbm:9:6: error"), "{stderr}");
-    assert!(stderr.contains("sprung.hbm:2:8: note: `shaft` is declared `requires flow` here"), "{stderr}");
+    assert!(
+        stderr.contains("sprung.hbm:2:8: note: `shaft` is declared `requires flow` here"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -289,7 +341,10 @@ fn errors_name_the_use_site_and_the_line_inside() {
         ),
         (
             "connected twice",
-            source.replace("bond J0 -> RV2.inlet\n", "bond J0 -> RV2.inlet\nbond Cp -> RV2.inlet\n"),
+            source.replace(
+                "bond J0 -> RV2.inlet\n",
+                "bond J0 -> RV2.inlet\nbond Cp -> RV2.inlet\n",
+            ),
             "port `RV2.inlet` is connected twice",
         ),
         (

@@ -81,7 +81,11 @@ impl fmt::Display for Lumping {
             and_list(&self.elements),
             self.junction,
             and_list(&self.derivative),
-            if self.derivative.len() == 1 { "is" } else { "are" },
+            if self.derivative.len() == 1 {
+                "is"
+            } else {
+                "are"
+            },
         )
     }
 }
@@ -139,7 +143,14 @@ mod tests {
         ] {
             g.add_element(Element::new(name, kind)).unwrap();
         }
-        for (a, b) in [("S", "J0"), ("J0", "Ca"), ("J0", "J1"), ("J1", "R"), ("J1", "J2"), ("J2", "Cb")] {
+        for (a, b) in [
+            ("S", "J0"),
+            ("J0", "Ca"),
+            ("J0", "J1"),
+            ("J1", "R"),
+            ("J1", "J2"),
+            ("J2", "Cb"),
+        ] {
             g.connect(a, b).unwrap();
         }
         let causal = crate::assign(&g);

@@ -49,7 +49,10 @@
 //! - [`parse`]: model text into a [`Model`] (plain data, exactly what the file says).
 //! - [`load`]: a `.hbm` or `.json` file into a [`Model`]; [`parse_source`] does the same for
 //!   text already in memory, and [`build_source`] goes on to the bond graph.
-//! - [`Model::to_bond_graph`]: resolve, convert and validate into a [`graph::BondGraph`].
+//! - [`Model::flatten`]: expand components and instances into one flat model with dotted names
+//!   (`RV1.Rr`), bond ports, merge adjacent like junctions ([`Flattened`]).
+//! - [`Model::to_bond_graph`]: flatten, then resolve, convert and validate into a
+//!   [`graph::BondGraph`].
 //! - [`Model::to_json`] and [`Model::from_json`]: the JSON twin.
 //!
 //! Every step collects all the problems it finds before returning them as [`Diagnostics`];

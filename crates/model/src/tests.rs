@@ -760,7 +760,7 @@ fn the_format_docs_agree_with_the_examples() {
             n_checked += 1;
         }
     }
-    assert_eq!(n_checked, 2);
+    assert_eq!(n_checked, 3);
 }
 
 /// The valve-cylinder example with a variable-volume chamber (so that `Xm` is a displacement

@@ -135,6 +135,11 @@ impl<'m> Flattener<'m> {
         stack: &[&'m str],
     ) -> BTreeMap<&'m str, Instance<'m>> {
         let mut instances: BTreeMap<&'m str, Instance<'m>> = BTreeMap::new();
+        let elements: BTreeMap<&str, Span> = body
+            .elements
+            .iter()
+            .map(|e| (e.name.as_str(), e.name_span))
+            .collect();
         for decl in body.uses {
             let Some(&component) = self.components.get(decl.component.as_str()) else {
                 self.skipped.push(prefixed(prefix, &decl.name));
@@ -165,11 +170,11 @@ impl<'m> Flattener<'m> {
                 .help = Some(help);
                 continue;
             }
-            if let Some(element) = body.elements.iter().find(|e| e.name == decl.name) {
+            if let Some(&element_span) = elements.get(decl.name.as_str()) {
                 let help = format!(
                     "`{}` is also the element declared{}; rename one, so `{}.…` means one thing",
                     decl.name,
-                    self.on_line(element.name_span.in_scope(scope)),
+                    self.on_line(element_span.in_scope(scope)),
                     decl.name
                 );
                 self.problem(
@@ -318,7 +323,7 @@ impl<'m> Flattener<'m> {
                 port: None,
             });
         };
-        if self.skipped.contains(&prefixed(prefix, instance_name)) {
+        if !self.skipped.is_empty() && self.skipped.contains(&prefixed(prefix, instance_name)) {
             return None;
         }
         let port = self.port_of(instance_name, port_name, span, instances)?;
@@ -408,7 +413,7 @@ impl<'m> Flattener<'m> {
             to_span: s(signal.to_span),
         };
         if let Some((instance_name, port_name)) = signal.to.split_once('.') {
-            if self.skipped.contains(&prefixed(prefix, instance_name)) {
+            if !self.skipped.is_empty() && self.skipped.contains(&prefixed(prefix, instance_name)) {
                 return;
             }
             let Some(port) = self.port_of(instance_name, port_name, s(signal.to_span), instances)

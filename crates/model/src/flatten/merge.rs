@@ -4,7 +4,7 @@
 
 use super::{Flattener, JunctionMerge};
 use crate::document::SignalOf;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 impl Flattener<'_> {
     /// Merge every bond between like junctions that names no variable, is read by no signal
@@ -18,8 +18,8 @@ impl Flattener<'_> {
             .filter(|(_, e)| e.kind == "0" || e.kind == "1")
             .map(|(i, e)| (e.name.clone(), (i, e.kind.clone())))
             .collect();
-        let read: Vec<&str> = self.out.signals.iter().map(|s| s.of.name()).collect();
-        let required: Vec<&str> = self
+        let read: BTreeSet<&str> = self.out.signals.iter().map(|s| s.of.name()).collect();
+        let required: BTreeSet<&str> = self
             .ports
             .iter()
             .filter(|p| p.requires.is_some())
@@ -34,7 +34,7 @@ impl Flattener<'_> {
             current
         };
         let mut merges = Vec::new();
-        let mut removed_bonds = Vec::new();
+        let mut removed_bonds = BTreeSet::new();
         for (index, bond) in self.out.bonds.iter().enumerate() {
             let (Some((_, from_kind)), Some((_, to_kind))) =
                 (order.get(&bond.from), order.get(&bond.to))
@@ -60,7 +60,7 @@ impl Flattener<'_> {
                 (b, a)
             };
             into.insert(removed.clone(), kept.clone());
-            removed_bonds.push(index);
+            removed_bonds.insert(index);
             merges.push(JunctionMerge {
                 kept,
                 removed,
@@ -70,9 +70,11 @@ impl Flattener<'_> {
         if merges.is_empty() {
             return merges;
         }
-        for index in removed_bonds.into_iter().rev() {
-            self.out.bonds.remove(index);
-        }
+        let mut index = 0;
+        self.out.bonds.retain(|_| {
+            index += 1;
+            !removed_bonds.contains(&(index - 1))
+        });
         for bond in &mut self.out.bonds {
             bond.from = resolve(&into, &bond.from);
             bond.to = resolve(&into, &bond.to);

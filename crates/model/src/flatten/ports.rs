@@ -74,16 +74,21 @@ impl Flattener<'_> {
         }
         let mut first: BTreeMap<String, usize> = BTreeMap::new();
         let mut found = Vec::new();
+        // The power ports on each bond, so a port-to-port bond is found without a search.
+        let mut on_bond: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+        for (i, connection) in self.ports.iter().enumerate() {
+            if connection.domain != Domain::Signal {
+                on_bond.entry(connection.bond.as_str()).or_default().push(i);
+            }
+        }
         for (i, connection) in self.ports.iter().enumerate() {
             if connection.domain == Domain::Signal {
                 continue;
             }
             // Port to port on one bond: compare the two directly.
-            let other = self.ports.iter().position(|c| {
-                c.bond == connection.bond
-                    && c.domain != Domain::Signal
-                    && c.inner == connection.outer
-            });
+            let other = on_bond
+                .get(connection.bond.as_str())
+                .and_then(|ports| ports.iter().copied().find(|&j| j != i));
             if let Some(j) = other {
                 if j < i && self.ports[j].domain != connection.domain {
                     found.push((j, i));

@@ -293,3 +293,63 @@ init L.Pl = 2 MPa
     let graph = build(&text);
     assert!(graph.initial_values().contains_key("L.Pl"));
 }
+
+/// A valve whose opening is a signal from outside, and a probe reading a bond inside it.
+const SIGNALLED: &str = "\
+component Valve
+  port a: hydraulic at J
+  port x: signal at Rv
+  param K = 1e-9 m^3/s/Pa
+  MR Rv  Qv = K*x*Pv
+  bond 0:J -> Rv [Pv / Qv]
+end
+Sf Q   flow = 1e-4
+C  Ca  C = 1e-12
+MR Rp  f = 1e-12*Qprobe*e
+use Valve AS V
+bond Q -> 0:J0 [P / Qin]
+bond J0 -> Ca
+bond J0 -> V.a
+bond J0 -> Rp
+signal P = effort of J0 -> V.x
+signal Qprobe = flow of V.b1 -> Rp
+";
+
+#[test]
+fn a_signal_port_carries_a_variable_into_the_instance() {
+    let graph = build(SIGNALLED);
+    let rv = graph.element_by_name("V.Rv").unwrap();
+    let into: Vec<&str> = graph.signals_into(rv).map(|s| s.name.as_str()).collect();
+    assert_eq!(into, ["V.x"]);
+    let law = graph.element(rv).law.unwrap().expr();
+    let vars: Vec<String> = graph.exprs.free_vars(law).into_iter().collect();
+    assert_eq!(vars, ["P", "V.K", "V.x"]);
+    // `flow of V.b1` reads the valve's own bond from outside.
+    let rp = graph.element_by_name("Rp").unwrap();
+    let probe = graph.signals_into(rp).next().unwrap();
+    assert_eq!(probe.name, "Qprobe");
+    match probe.source {
+        graph::SignalSource::Flow(bond) => assert_eq!(graph.bond(bond).name, "V.b1"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn signals_and_bonds_go_only_into_ports_of_their_kind() {
+    let bonded = SIGNALLED.replace("bond J0 -> Rp\n", "bond J0 -> Rp\nbond Ca -> V.x\n");
+    let message = check(&bonded);
+    assert!(
+        message.contains("`V.x` is a signal port; a power bond cannot reach it"),
+        "{message}"
+    );
+    let signalled = SIGNALLED.replace("-> V.x", "-> V.a");
+    let message = check(&signalled);
+    assert!(
+        message.contains("`V.a` is a hydraulic port; a signal goes only into a signal port"),
+        "{message}"
+    );
+    assert!(
+        message.contains("port `x` (signal) of `V` is not connected"),
+        "{message}"
+    );
+}
