@@ -676,6 +676,7 @@ mod robustness {
         EXAMPLES
             .iter()
             .map(|e| e.file)
+            .chain(["two_relief_valves.hbm"])
             .map(|f| std::fs::read_to_string(example_path(f)).unwrap())
             .collect()
     }
@@ -689,12 +690,12 @@ mod robustness {
         }
 
         #[test]
-        fn model_like_text(text in "((param|input|table|bond|signal|init|title|R|C|I|Se|Sf|TF|0|1) [A-Za-z0-9_ :=>\\-\\[\\]/(),.*^#]{0,40}\n){0,8}") {
+        fn model_like_text(text in "((param|input|table|bond|signal|init|title|component|port|use|end|R|C|I|Se|Sf|TF|0|1) [A-Za-z0-9_ :=>\\-\\[\\]/(),.*^#]{0,40}\n){0,8}") {
             never_panics(&text);
         }
 
         #[test]
-        fn mutated_examples(which in 0usize..5, edits in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..4, "[ -~]{0,3}"), 1..6)) {
+        fn mutated_examples(which in 0usize..6, edits in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..4, "[ -~]{0,3}"), 1..6)) {
             let mut text = examples()[which].clone();
             for (at, op, insert) in edits {
                 let mut i = at.index(text.len() + 1);

@@ -182,6 +182,7 @@ impl<'m> Flattener<'m> {
                     format!("the instance name `{}` collides with an element", decl.name),
                 )
                 .help = Some(help);
+                self.skipped.push(prefixed(prefix, &decl.name));
                 continue;
             }
             if Self::recursive(stack, &component.name) {
@@ -501,14 +502,13 @@ impl<'m> Flattener<'m> {
         let component = instance.component;
         let mut given: BTreeMap<&str, &UseArg> = BTreeMap::new();
         for arg in &instance.decl.args {
-            if self.check_argument(instance, arg, parent) {
-                if given.insert(&arg.name, arg).is_some() {
-                    self.problem(
-                        arg.name_span.in_scope(parent),
-                        format!("`{}` is given twice", arg.name),
-                    )
-                    .help = Some("give each parameter once".to_string());
-                }
+            if self.check_argument(instance, arg, parent) && given.insert(&arg.name, arg).is_some()
+            {
+                self.problem(
+                    arg.name_span.in_scope(parent),
+                    format!("`{}` is given twice", arg.name),
+                )
+                .help = Some("give each parameter once".to_string());
             }
         }
         // The instance's parameters: the arguments where given, else the defaults.

@@ -237,6 +237,18 @@ fn component_errors_are_reported_at_the_use_and_inside() {
             circuit("use ReliefValve AS RV1 (Pset = 3 mm)\nbond J0 -> RV1.inlet\n"),
         ),
         (
+            "parameter given twice",
+            circuit("use ReliefValve AS RV1 (Pset = 3 MPa, Pset = 4 MPa)\nbond J0 -> RV1.inlet\n"),
+        ),
+        (
+            "an instance named like an element",
+            circuit("use ReliefValve AS Cp\nbond J0 -> Cp.inlet\n"),
+        ),
+        (
+            "duplicate component",
+            format!("{VALVE}{}", circuit("use ReliefValve AS RV1\nbond J0 -> RV1.inlet\n")),
+        ),
+        (
             "duplicate instance",
             circuit("use ReliefValve AS RV1\nuse ReliefValve AS RV1\nbond J0 -> RV1.inlet\n"),
         ),
