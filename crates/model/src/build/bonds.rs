@@ -248,10 +248,13 @@ impl<'m> Builder<'m> {
                 }
                 None => {
                     let side = if root.is_multiple_of(2) { "e" } else { "f" };
-                    (
-                        format!("{side}_{}", bonds[root / 2].name),
-                        bonds[root / 2].decl.name_span,
-                    )
+                    // Inside an instance the prefix comes first: `RV1.f_b1`, not `f_RV1.b1`.
+                    let bond = &bonds[root / 2].name;
+                    let name = match bond.rsplit_once('.') {
+                        Some((prefix, local)) => format!("{prefix}.{side}_{local}"),
+                        None => format!("{side}_{bond}"),
+                    };
+                    (name, bonds[root / 2].decl.name_span)
                 }
             };
             self.register_variable(&name, root, span, bonds);

@@ -365,3 +365,24 @@ fn signals_and_bonds_go_only_into_ports_of_their_kind() {
         "{message}"
     );
 }
+
+#[test]
+fn unnamed_variables_inside_an_instance_take_its_prefix_first() {
+    let text = "\
+component Volume
+  port p: hydraulic at J
+  C Cv  C = 1e-12
+  bond 0:J -> Cv
+end
+Sf S  flow = 1e-4
+use Volume AS A
+bond S -> A.p
+";
+    let graph = build(text);
+    let bond = graph.bond(graph.bond_by_name("A.b1").unwrap());
+    // The effort is the junction's, first carried by the outside bond b1; the flow is A's own.
+    assert_eq!(
+        (bond.effort.as_str(), bond.flow.as_str()),
+        ("e_b1", "A.f_b1")
+    );
+}
