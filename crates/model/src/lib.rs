@@ -49,7 +49,10 @@
 //! - [`parse`]: model text into a [`Model`] (plain data, exactly what the file says).
 //! - [`load`]: a `.hbm` or `.json` file into a [`Model`]; [`parse_source`] does the same for
 //!   text already in memory, and [`build_source`] goes on to the bond graph.
-//! - [`Model::to_bond_graph`]: resolve, convert and validate into a [`graph::BondGraph`].
+//! - [`Model::flatten`]: expand components and instances into one flat model with dotted names
+//!   (`RV1.Rr`), bond ports, merge adjacent like junctions ([`Flattened`]).
+//! - [`Model::to_bond_graph`]: flatten, then resolve, convert and validate into a
+//!   [`graph::BondGraph`].
 //! - [`Model::to_json`] and [`Model::from_json`]: the JSON twin.
 //!
 //! Every step collects all the problems it finds before returning them as [`Diagnostics`];
@@ -65,17 +68,20 @@
 mod build;
 mod diagnostic;
 mod document;
+mod flatten;
 mod lexer;
 mod parse;
 mod span;
 mod suggest;
 
-pub use diagnostic::{Diagnostic, Diagnostics, MAX_ECHOED_LINE};
+pub use diagnostic::{Diagnostic, Diagnostics, MAX_ECHOED_LINE, Note};
 pub use document::{
-    BondDecl, DerivedDecl, ElementDecl, InitDecl, InitValue, InputDecl, InputFunction, LawDecl,
-    Model, ParamDecl, Point, Preference, Quantity, SignalDecl, SignalOf, TableDecl,
+    BondDecl, ComponentDecl, DerivedDecl, Domain, ElementDecl, InitDecl, InitValue, InputDecl,
+    InputFunction, LawDecl, Model, ParamDecl, Point, PortDecl, Preference, Quantity, Requirement,
+    SignalDecl, SignalOf, TableDecl, UseArg, UseDecl,
 };
-pub use span::{Location, Source, Span};
+pub use flatten::{BondCausality, Flattened, JunctionMerge, PortConnection};
+pub use span::{Location, Scope, Source, Span};
 
 use std::path::Path;
 
@@ -109,6 +115,7 @@ pub fn load(path: impl AsRef<Path>) -> Result<Model, Diagnostics> {
         let source = Source {
             path: name.clone(),
             text: None,
+            scopes: Vec::new(),
         };
         Diagnostics(vec![
             Diagnostic::new(
@@ -128,8 +135,18 @@ impl Model {
     /// [`graph::BondGraph::validate`] and map its errors back to the declarations at fault.
     ///
     /// Every problem is reported; the graph is returned only when there are none.
+    ///
+    /// A model with components is flattened first ([`Model::flatten`]).
     pub fn to_bond_graph(&self) -> Result<graph::BondGraph, Diagnostics> {
-        build::build(self)
+        self.flatten()?.to_bond_graph()
+    }
+
+    /// Flatten the model: expand every `use` into its component's elements, bonds and signals
+    /// with dotted names (`RV1.Rr`), bond `INST.port` to the element the port is at, check
+    /// ports (connected once, like domains) and component parameters, and merge adjacent like
+    /// junctions. A model without components flattens to itself, less its merged junctions.
+    pub fn flatten(&self) -> Result<Flattened, Diagnostics> {
+        flatten::flatten(self)
     }
 }
 
