@@ -22,6 +22,7 @@
 #![deny(missing_docs)]
 
 pub use algebra;
+pub use analysis;
 pub use causality;
 pub use codegen;
 pub use design;

@@ -3,6 +3,8 @@
 //! Exit codes: 0 the model is valid, 1 the model has modelling errors (syntax, names, units,
 //! causal conflicts), 2 usage or IO errors. Every diagnostic line starts with `hydrobond: `.
 
+mod analysis_cmd;
+
 use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -46,6 +48,15 @@ enum Command {
     /// parallel and write a summary CSV (response metrics per point), trajectories and an
     /// overlay plot; `sweep merge` joins shard outputs.
     Sweep(SweepArgs),
+    /// Find the operating point f(x, u, p) = 0 (Newton, damped, pseudo-transient) and print
+    /// the state and every variable with units.
+    Steady(analysis_cmd::SteadyArgs),
+    /// Linearise at the operating point: A, B, C, D (symbolic derivatives), eigenvalues with
+    /// ωn, ζ, time constants and the states taking part.
+    Linearize(analysis_cmd::LinearizeArgs),
+    /// Frequency response of one output to one input from the linear model, as a table and a
+    /// Bode plot (SVG); `--check` compares it with sine-input simulations.
+    Bode(analysis_cmd::BodeArgs),
     /// Draw the bond graph as Graphviz DOT and as SVG, with half-arrows and causal strokes.
     Draw {
         /// The model file (.hbm text, or its JSON equivalent).
@@ -227,6 +238,9 @@ fn main() -> ExitCode {
         Command::Equations { model, form, json } => equations(&model, form, json),
         Command::Simulate(args) => simulate(&args),
         Command::Sweep(args) => sweep(&args),
+        Command::Steady(args) => analysis_cmd::steady(&args),
+        Command::Linearize(args) => analysis_cmd::linearize(&args),
+        Command::Bode(args) => analysis_cmd::bode(&args),
         Command::Draw {
             model,
             out_dir,

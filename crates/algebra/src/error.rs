@@ -227,6 +227,16 @@ pub enum AlgebraError {
         /// The variable to be differentiated.
         variable: String,
     },
+    /// A linearisation names an input or output the model does not have.
+    #[error("no {what} `{name}`; the {what}s are: {known}")]
+    UnknownSignal {
+        /// `input` or `output`.
+        what: String,
+        /// The name given.
+        name: String,
+        /// The names the model has, comma-separated.
+        known: String,
+    },
     /// A state model that does not hold together (see [`crate::StateModel::check`]): sizes
     /// that do not match, a sparse pattern out of its matrix or out of order, an expression
     /// that is not a node of the pool, a name given twice, or a name an expression reads that

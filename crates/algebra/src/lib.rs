@@ -65,6 +65,10 @@
 //!   into multiplications by derived parameters `1/Ca` of the prelude, and
 //!   [`implicit_sensitivities`] gives `∂G/∂z`, `∂G/∂x` and `∂f/∂z` over all implicit blocks
 //!   for the total Jacobian.
+//! - [`linearize()`] derives `A = ∂f/∂x`, `B = ∂f/∂u`, `C = ∂y/∂x` and `D = ∂y/∂u` for named
+//!   inputs and outputs as sparse matrices of expressions (inputs are named variables, so
+//!   these are symbolic derivatives, never finite differences), with what the total
+//!   derivatives through implicit blocks need.
 //!
 //! # Conventions
 //! - **Effort is directed at the causal stroke**: the element at the stroke end receives the
@@ -127,6 +131,7 @@ mod hoist;
 mod initial;
 mod jacobian;
 mod latex;
+mod linearize;
 mod loops;
 mod print;
 mod reduce;
@@ -149,6 +154,7 @@ pub use equations::{
 };
 pub use error::AlgebraError;
 pub use hoist::hoist_reciprocals;
+pub use linearize::{ImplicitLinearization, Linearization, linearize};
 pub use reduce::{reduce, reduce_with};
 pub use sensitivity::{ImplicitSensitivities, implicit_sensitivities};
 pub use state_model::{

@@ -68,6 +68,7 @@
 
 #![deny(missing_docs)]
 
+mod bode;
 mod dot;
 mod geometry;
 mod layout;
@@ -76,6 +77,7 @@ mod svg;
 mod text;
 mod topology;
 
+pub use bode::{BodeSeries, bode_svg};
 pub use plot::{Curve, PlotError, Series, overlay_svg, response_svg};
 
 #[cfg(test)]

@@ -36,9 +36,9 @@ pub enum PlotError {
     Drawing(String),
 }
 
-const PANEL_HEIGHT: u32 = 220;
-const WIDTH: u32 = 760;
-const COLOURS: [RGBColor; 6] = [
+pub(crate) const PANEL_HEIGHT: u32 = 220;
+pub(crate) const WIDTH: u32 = 760;
+pub(crate) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -77,8 +77,8 @@ pub fn response_svg(
     Ok(svg)
 }
 
-type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
-type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
+pub(crate) type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+pub(crate) type DrawResult = Result<(), DrawingAreaErrorKind<std::io::Error>>;
 
 fn draw(root: &Area<'_>, title: &str, times: &[f64], series: &[Series<'_>]) -> DrawResult {
     root.fill(&WHITE)?;
@@ -116,7 +116,7 @@ fn draw(root: &Area<'_>, title: &str, times: &[f64], series: &[Series<'_>]) -> D
 }
 
 /// The finite range of `values`, widened a little (and made non-empty for constants).
-fn range(values: &[f64]) -> (f64, f64) {
+pub(crate) fn range(values: &[f64]) -> (f64, f64) {
     let finite = values.iter().copied().filter(|v| v.is_finite());
     let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -133,7 +133,7 @@ fn range(values: &[f64]) -> (f64, f64) {
 }
 
 /// Tick labels with 3 significant digits, in engineering-friendly exponent form when large.
-fn format_tick(v: f64) -> String {
+pub(crate) fn format_tick(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
     }
