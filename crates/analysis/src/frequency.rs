@@ -273,3 +273,127 @@ impl LinearModel {
         })
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::{Matrix, Signal};
+    use nalgebra::{DMatrix, DVector};
+
+    fn matrix(rows: usize, columns: usize, values: &[f64]) -> Matrix {
+        Matrix {
+            title: String::new(),
+            rows: (0..rows).map(|i| format!("r{i}")).collect(),
+            row_units: vec![String::new(); rows],
+            columns: (0..columns).map(|j| format!("c{j}")).collect(),
+            column_units: vec![String::new(); columns],
+            values: values.chunks(columns).map(<[f64]>::to_vec).collect(),
+            units: vec![vec![String::new(); columns]; rows],
+        }
+    }
+
+    fn signals(prefix: &str, n: usize) -> Vec<Signal> {
+        (0..n)
+            .map(|i| Signal {
+                name: format!("{prefix}{i}"),
+                unit: String::new(),
+                value: 0.0,
+            })
+            .collect()
+    }
+
+    /// A 7-state system with entries from a fixed linear congruential sequence, its response
+    /// against a dense complex solve of `(jωI − A)·z = b`.
+    #[test]
+    fn hessenberg_solve_equals_a_dense_solve() {
+        let n = 7;
+        let mut seed: u64 = 12345;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let a: Vec<f64> = (0..n * n).map(|_| next()).collect();
+        let b: Vec<f64> = (0..n).map(|_| next()).collect();
+        let c: Vec<f64> = (0..n).map(|_| next()).collect();
+        let model = LinearModel {
+            time: 0.0,
+            states: signals("x", n),
+            inputs: signals("u", 1),
+            outputs: signals("y", 1),
+            a: matrix(n, n, &a),
+            b: matrix(n, 1, &b),
+            c: matrix(1, n, &c),
+            d: matrix(1, 1, &[0.25]),
+        };
+        let frequencies = [0.0, 0.01, 0.3, 1.0, 7.0];
+        let response = model.frequency_response("u0", "y0", &frequencies).unwrap();
+        let dense_a = DMatrix::from_row_slice(n, n, &a);
+        for (p, &f) in response.points.iter().zip(&frequencies) {
+            let w = 2.0 * PI * f;
+            let m = DMatrix::from_fn(n, n, |r, k| {
+                Complex::new(-dense_a[(r, k)], if r == k { w } else { 0.0 })
+            });
+            let z = m
+                .lu()
+                .solve(&DVector::from_fn(n, |r, _| Complex::new(b[r], 0.0)))
+                .unwrap();
+            let g: Complex<f64> =
+                z.iter().zip(&c).map(|(z, c)| z * *c).sum::<Complex<f64>>() + 0.25;
+            assert!(
+                (Complex::new(p.real, p.imag) - g).norm() < 1e-12 * g.norm().max(1.0),
+                "{f} Hz"
+            );
+            assert!((p.magnitude - g.norm()).abs() < 1e-12 * g.norm().max(1.0));
+        }
+        let err = model
+            .frequency_response("u1", "y0", &frequencies)
+            .unwrap_err();
+        assert_eq!(err.to_string(), "no input `u1`; the inputs are: u0");
+    }
+
+    #[test]
+    fn phase_is_unwrapped_along_the_frequencies() {
+        // Three identical lags 1/(1 + s) in series: the phase runs from 0 to −270°, past −180°.
+        let a = [-1.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0, 1.0, -1.0];
+        let model = LinearModel {
+            time: 0.0,
+            states: signals("x", 3),
+            inputs: signals("u", 1),
+            outputs: signals("y", 1),
+            a: matrix(3, 3, &a),
+            b: matrix(3, 1, &[1.0, 0.0, 0.0]),
+            c: matrix(1, 3, &[0.0, 0.0, 1.0]),
+            d: matrix(1, 1, &[0.0]),
+        };
+        let frequencies = log_frequencies(0.001, 100.0, 200).unwrap();
+        let response = model.frequency_response("u0", "y0", &frequencies).unwrap();
+        for (p, &f) in response.points.iter().zip(&frequencies) {
+            let w = 2.0 * PI * f;
+            let expected = -3.0 * w.atan().to_degrees();
+            assert!((p.phase_deg - expected).abs() < 1e-9, "{f} Hz: {p:?}");
+            let db = -30.0 * (1.0 + w * w).log10();
+            assert!((p.magnitude_db - db).abs() < 1e-9);
+        }
+        assert!(response.points.last().unwrap().phase_deg < -260.0);
+    }
+
+    #[test]
+    fn log_frequencies_span_the_range_and_refuse_bad_ones() {
+        let f = log_frequencies(0.1, 1000.0, 5).unwrap();
+        assert_eq!(f.len(), 5);
+        assert_eq!((f[0], f[4]), (0.1, 1000.0));
+        assert!((f[2] - 10.0).abs() < 1e-12);
+        for (from, to, n) in [(10.0, 1.0, 5), (1.0, 1.0, 5), (0.0, 1.0, 5), (1.0, 10.0, 1)] {
+            assert!(log_frequencies(from, to, n).is_err(), "{from} {to} {n}");
+        }
+        let err = log_frequencies(f64::NAN, 1.0, 5).unwrap_err();
+        assert!(
+            err.to_string()
+                .starts_with("the frequency range: from NaN Hz"),
+            "{err}"
+        );
+    }
+}

@@ -141,3 +141,20 @@ fn fit(t: &[f64], y: &[f64], omega: f64) -> (f64, f64) {
         None => (f64::NAN, f64::NAN),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fit_recovers_a_sine_on_an_offset_and_a_drift() {
+        let omega = 2.0 * PI * 5.0;
+        let t: Vec<f64> = (0..256).map(|k| 1.0 + f64::from(k) * 0.2 / 256.0).collect();
+        let y: Vec<f64> = (t.iter())
+            .map(|&t| 7.0 + 0.3 * (t - 1.1) + 0.02 * (omega * t - 0.7).sin())
+            .collect();
+        let (a, b) = fit(&t, &y, omega);
+        assert!((a.hypot(b) - 0.02).abs() < 1e-12, "{a} {b}");
+        assert!((b.atan2(a) + 0.7).abs() < 1e-9, "{a} {b}");
+    }
+}

@@ -398,3 +398,44 @@ fn not_converged(
         residuals: residuals.join("\n"),
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balancing_evens_out_rows_and_columns_and_keeps_the_eigenvalues() {
+        // The valve–cylinder's Jacobian: entries of 10⁻⁵ against 10¹⁰.
+        let j = DMatrix::from_row_slice(2, 2, &[-11.135, 8.0851e-6, -6.2928e9, -15.543]);
+        let (b, d) = balance(&j);
+        let off = (b[(0, 1)].abs(), b[(1, 0)].abs());
+        assert!((off.0 - off.1).abs() < 1e-9 * off.0, "{b}");
+        assert!((off.0 - (8.0851e-6_f64 * 6.2928e9).sqrt()).abs() < 1e-6 * off.0);
+        assert_eq!((b[(0, 0)], b[(1, 1)]), (j[(0, 0)], j[(1, 1)]));
+        // D⁻¹·J·D with the D it returns.
+        for (r, c) in [(0, 1), (1, 0)] {
+            assert!((b[(r, c)] - j[(r, c)] * d[c] / d[r]).abs() < 1e-9 * b[(r, c)].abs());
+        }
+        // An empty column (a free integrator) keeps its scale.
+        let free = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(balance(&free).1, [1.0, 1.0]);
+    }
+
+    #[test]
+    fn the_convergence_test_is_relative_and_absolute() {
+        let config = SteadyConfig::default();
+        let x = [1e7, 0.0];
+        assert!(converged(
+            &DVector::from_vec(vec![1e-4, 1e-13]),
+            &x,
+            &config
+        ));
+        assert!(!converged(&DVector::from_vec(vec![1e-2, 0.0]), &x, &config));
+        assert!(!converged(
+            &DVector::from_vec(vec![0.0, 1e-11]),
+            &x,
+            &config
+        ));
+    }
+}
