@@ -92,8 +92,10 @@ init Pb = 5 MPa
 #[test]
 fn hydraulic_natural_frequency_of_a_symmetric_cylinder() {
     let derived = derive("symmetric.hbm", SYMMETRIC);
-    let mut config = AnalysisConfig::default();
-    config.at_time = Some(0.0);
+    let config = AnalysisConfig {
+        at_time: Some(0.0),
+        ..AnalysisConfig::default()
+    };
     let analysis = analysis(&derived, config);
     let point = analysis.simulate_to().unwrap();
     let linear = analysis.linearize(&point, &[], &[]).unwrap();
@@ -213,7 +215,7 @@ fn second_order(
     input: &str,
     output: &str,
 ) {
-    let modes = linear.modes().unwrap();
+    let modes = linear.modes().expect("the modes");
     assert_eq!(modes.modes.len(), 1, "{modes}");
     let disc = 4.0 * a2 * a0 - a1 * a1;
     assert!(disc > 0.0, "an underdamped case");
@@ -224,19 +226,19 @@ fn second_order(
         "{modes}"
     );
     assert!(close(
-        mode.natural_frequency.unwrap(),
+        mode.natural_frequency.expect("a pair"),
         (a0 / a2).sqrt(),
         1e-9
     ));
     assert!(close(
-        mode.damping_ratio.unwrap(),
+        mode.damping_ratio.expect("a pair"),
         a1 / (2.0 * (a0 * a2).sqrt()),
         1e-9
     ));
-    let frequencies = log_frequencies(0.01, 1000.0, 101).unwrap();
+    let frequencies = log_frequencies(0.01, 1000.0, 101).expect("a range");
     let response = linear
         .frequency_response(input, output, &frequencies)
-        .unwrap();
+        .expect("a response");
     for p in &response.points {
         let w = 2.0 * PI * p.frequency_hz;
         let (nr, ni) = num(w);

@@ -184,7 +184,8 @@ impl Hessenberg {
                 for col in k + 1..n {
                     row_next[col] -= factor * row_k[col];
                 }
-                rhs[k + 1] = rhs[k + 1] - factor * rhs[k];
+                let above = rhs[k];
+                rhs[k + 1] -= factor * above;
             }
             m[(k + 1) * n + k] = Complex::new(0.0, 0.0);
         }
