@@ -138,6 +138,16 @@ impl Hessenberg {
             .ok_or_else(|| unknown("output", output, &names(&model.outputs)))?;
         let a = model.a.to_dmatrix();
         let n = a.nrows();
+        if n == 0 {
+            // No states: the response is the feedthrough alone.
+            return Ok(Hessenberg {
+                n,
+                h: Vec::new(),
+                b: Vec::new(),
+                c: Vec::new(),
+                d: model.d.values[i][j],
+            });
+        }
         let (q, h) = a.hessenberg().unpack();
         let b = nalgebra::DVector::from_fn(n, |r, _| model.b.values[r][j]);
         let c = nalgebra::RowDVector::from_fn(n, |_, k| model.c.values[i][k]);

@@ -326,6 +326,9 @@ pub(crate) fn solve(analysis: &Analysis, ws: &mut Workspace) -> Result<Found, An
 /// direction.
 fn check_regular(system: &mut System<'_>, x: &[f64]) -> Result<(), AnalysisError> {
     let analysis = system.analysis;
+    if x.is_empty() {
+        return Ok(());
+    }
     let Some(j) = system.jacobian(x) else {
         return Ok(());
     };
