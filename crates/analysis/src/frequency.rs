@@ -299,7 +299,9 @@ mod tests {
             row_units: vec![String::new(); rows],
             columns: (0..columns).map(|j| format!("c{j}")).collect(),
             column_units: vec![String::new(); columns],
-            values: values.chunks(columns).map(<[f64]>::to_vec).collect(),
+            values: (0..rows)
+                .map(|r| values[r * columns..(r + 1) * columns].to_vec())
+                .collect(),
             units: vec![vec![String::new(); columns]; rows],
         }
     }
@@ -389,6 +391,24 @@ mod tests {
             assert!((p.magnitude_db - db).abs() < 1e-9);
         }
         assert!(response.points.last().unwrap().phase_deg < -260.0);
+    }
+
+    #[test]
+    fn without_states_the_response_is_the_feedthrough() {
+        let model = LinearModel {
+            time: 0.0,
+            states: Vec::new(),
+            inputs: signals("u", 1),
+            outputs: signals("y", 1),
+            a: matrix(0, 0, &[]),
+            b: matrix(0, 1, &[]),
+            c: matrix(1, 0, &[]),
+            d: matrix(1, 1, &[-2.0]),
+        };
+        let response = model.frequency_response("u0", "y0", &[0.0, 50.0]).unwrap();
+        for p in &response.points {
+            assert_eq!((p.magnitude, p.phase_deg), (2.0, 180.0));
+        }
     }
 
     #[test]
