@@ -104,9 +104,10 @@ pub(crate) fn optimize(args: &OptimizeArgs) -> Result<(), Failure> {
         ) => Failure::Model(format!("{}: {e}", args.study.display())),
         _ => Failure::Io(format!("{}: {e}", args.study.display())),
     })?;
-    for (path, text) in targets
-        .iter()
-        .zip([&report.history_csv, &report.parameter_file, &report.plot])
+    for (path, text) in
+        targets
+            .iter()
+            .zip([&report.history_csv, &report.parameter_file, &report.plot])
     {
         write_whole(path, text.as_bytes()).map_err(io)?;
     }

@@ -1131,7 +1131,10 @@ seed = 3
         assert_eq!(study.objective.ts, 3.0);
         assert_eq!(study.objective.criterion, Criterion::Itae);
         let Method::Complex(complex) = &study.method else {
-            panic!("the default method is the Complex, not {}", study.method.name());
+            panic!(
+                "the default method is the Complex, not {}",
+                study.method.name()
+            );
         };
         assert_eq!(complex.sigma, Some(4));
         assert_eq!(complex.seed, 3);
@@ -1218,15 +1221,21 @@ seed = 3
             panic!("complex-rfp was asked for, not {}", study.method.name());
         };
         assert_eq!(
-            (config.sigma, config.candidates, config.random_factor, config.seed),
+            (
+                config.sigma,
+                config.candidates,
+                config.random_factor,
+                config.seed
+            ),
             (Some(5), Some(3), 0.2, 3)
         );
         // A setting of another method is refused at its line, not ignored.
         let wrong = GOOD.replace("method = \"complex\"", "method = \"nelder-mead\"");
         let err = resolve(&wrong).expect_err("sigma is not a Nelder–Mead setting");
         assert!(
-            err.to_string()
-                .starts_with("dir/opt.toml:25:9: optimize.sigma: `sigma` is not a setting of nelder-mead"),
+            err.to_string().starts_with(
+                "dir/opt.toml:25:9: optimize.sigma: `sigma` is not a setting of nelder-mead"
+            ),
             "{err}"
         );
         // Golden section searches one parameter: the study's two are refused.
