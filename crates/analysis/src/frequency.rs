@@ -148,9 +148,14 @@ impl Hessenberg {
                 d: model.d.values[i][j],
             });
         }
+        // Balance first (B = D⁻¹·A·D, b' = D⁻¹·b, c' = c·D: the same transfer function). A
+        // hydraulic model mixes entries of 1e-6 and 1e13 (compliances against bulk moduli),
+        // and without balancing the Hessenberg reduction's rounding, relative to ‖A‖, swamps
+        // the small entries: a 51-state line's response was 4 % off at 0.1 Hz.
+        let (a, scales) = crate::steady::balance(&a);
         let (q, h) = a.hessenberg().unpack();
-        let b = nalgebra::DVector::from_fn(n, |r, _| model.b.values[r][j]);
-        let c = nalgebra::RowDVector::from_fn(n, |_, k| model.c.values[i][k]);
+        let b = nalgebra::DVector::from_fn(n, |r, _| model.b.values[r][j] / scales[r]);
+        let c = nalgebra::RowDVector::from_fn(n, |_, k| model.c.values[i][k] * scales[k]);
         let qb = q.transpose() * b;
         let cq = c * q;
         Ok(Hessenberg {
@@ -365,6 +370,65 @@ mod tests {
             .frequency_response("u1", "y0", &frequencies)
             .unwrap_err();
         assert_eq!(err.to_string(), "no input `u1`; the inputs are: u0");
+    }
+
+    /// A badly scaled system (the states' scales from 1e-6 to 1e6, as pressures next to
+    /// volumes) has the transfer function of the well-scaled one it came from: the response
+    /// of `S⁻¹·A·S`, `S⁻¹·b`, `c·S` equals a dense solve on `A`, `b`, `c`.
+    #[test]
+    fn a_badly_scaled_system_answers_as_its_well_scaled_twin() {
+        let n = 12;
+        let mut seed: u64 = 777;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // Stable: a random matrix shifted left of the imaginary axis.
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| next() - if k / n == k % n { 3.0 } else { 0.0 })
+            .collect();
+        let b: Vec<f64> = (0..n).map(|_| next()).collect();
+        let c: Vec<f64> = (0..n).map(|_| next()).collect();
+        let scale: Vec<f64> = (0..n)
+            .map(|k| 10f64.powf(-6.0 + 12.0 * k as f64 / (n - 1) as f64))
+            .collect();
+        let scaled_a: Vec<f64> = (0..n * n)
+            .map(|k| a[k] * scale[k % n] / scale[k / n])
+            .collect();
+        let scaled_b: Vec<f64> = (0..n).map(|r| b[r] / scale[r]).collect();
+        let scaled_c: Vec<f64> = (0..n).map(|k| c[k] * scale[k]).collect();
+        let model = LinearModel {
+            time: 0.0,
+            states: signals("x", n),
+            inputs: signals("u", 1),
+            outputs: signals("y", 1),
+            a: matrix(n, n, &scaled_a),
+            b: matrix(n, 1, &scaled_b),
+            c: matrix(1, n, &scaled_c),
+            d: matrix(1, 1, &[0.0]),
+        };
+        let frequencies = [0.0, 0.01, 0.1, 1.0, 10.0, 100.0];
+        let response = model.frequency_response("u0", "y0", &frequencies).unwrap();
+        let dense_a = DMatrix::from_row_slice(n, n, &a);
+        for (p, &f) in response.points.iter().zip(&frequencies) {
+            let w = 2.0 * PI * f;
+            let m = DMatrix::from_fn(n, n, |r, k| {
+                Complex::new(-dense_a[(r, k)], if r == k { w } else { 0.0 })
+            });
+            let z = m
+                .lu()
+                .solve(&DVector::from_fn(n, |r, _| Complex::new(b[r], 0.0)))
+                .unwrap();
+            let g: Complex<f64> = z.iter().zip(&c).map(|(z, c)| z * *c).sum();
+            assert!(
+                (Complex::new(p.real, p.imag) - g).norm() < 1e-9 * g.norm(),
+                "{f} Hz: {} {} against {g}",
+                p.real,
+                p.imag
+            );
+        }
     }
 
     #[test]
