@@ -740,8 +740,8 @@ fn error_kinds_and_positions() {
     );
 }
 
-/// Every TOML example of `docs/study-format.md` parses and resolves against the valve–cylinder
-/// model.
+/// Every TOML example of `docs/study-format.md` (sweep and optimisation studies) parses and
+/// resolves against the valve–cylinder model.
 #[test]
 fn the_documented_examples_resolve() {
     let doc = include_str!(concat!(
@@ -751,6 +751,17 @@ fn the_documented_examples_resolve() {
     let mut checked = 0;
     for (i, block) in doc.split("```toml\n").skip(1).enumerate() {
         let body = block.split("```").next().unwrap_or_default();
+        if body.contains("[objective]") {
+            // An optimisation study (the section "Optimisation studies").
+            let spec = super::OptimizationSpec::parse(Path::new("examples/study.toml"), body)
+                .unwrap_or_else(|e| panic!("example {}: {e}\n{body}", i + 1));
+            let study = spec
+                .resolve(model())
+                .unwrap_or_else(|e| panic!("example {}: {e}\n{body}", i + 1));
+            assert_eq!(study.parameters.len(), 2);
+            checked += 1;
+            continue;
+        }
         let spec = StudySpec::parse(Path::new("examples/study.toml"), body)
             .unwrap_or_else(|e| panic!("example {}: {e}\n{body}", i + 1));
         let study = spec
