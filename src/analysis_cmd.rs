@@ -323,6 +323,14 @@ pub(crate) fn linearize(args: &LinearizeArgs) -> Result<(), Failure> {
 /// `hydrobond bode`.
 pub(crate) fn bode(args: &BodeArgs) -> Result<(), Failure> {
     let path = &args.common.model;
+    // The plot may not replace the model (symlinks followed); checked before any work, and
+    // written whole through a temporary file, as every verb writes (`hydrobond::output`).
+    let mut files = hydrobond::output::Outputs::new();
+    files.input(path);
+    let plot_target = (args.plot.as_deref())
+        .map(|p| files.output(p, None))
+        .transpose()
+        .map_err(|e| Failure::Io(e.to_string()))?;
     let (from, to) = (hertz("from", &args.from)?, hertz("to", &args.to)?);
     let frequencies =
         analysis::log_frequencies(from, to, args.points).map_err(|e| failure(path, e))?;
@@ -375,8 +383,10 @@ pub(crate) fn bode(args: &BodeArgs) -> Result<(), Failure> {
         );
         let svg = hydrobond::report::bode_svg(&title, &series)
             .map_err(|e| Failure::Io(format!("cannot draw the Bode plot: {e}")))?;
-        std::fs::write(plot, svg)
-            .map_err(|e| Failure::Io(format!("cannot write `{}`: {e}", plot.display())))?;
+        if let Some(target) = &plot_target {
+            hydrobond::output::write_whole(target, svg.as_bytes())
+                .map_err(|e| Failure::Io(e.to_string()))?;
+        }
         let _ = writeln!(written, "wrote {}", plot.display());
     }
     if args.common.json {

@@ -145,3 +145,24 @@ fn bad_input_gives_exit_codes_and_prefixed_messages() {
         );
     }
 }
+
+#[test]
+fn the_bode_plot_never_replaces_the_model() {
+    let dir = std::env::temp_dir().join(format!("hydrobond-bode-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    let model = dir.join("m.hbm");
+    std::fs::copy(MODEL, &model).expect("a copy of the model");
+    let before = std::fs::read(&model).expect("the copy reads");
+    let model_arg = model.to_string_lossy().into_owned();
+    let out = hydrobond(&[
+        "bode", &model_arg, "--input", "Xv", "--output", "Xm_dot", "--plot", &model_arg,
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).starts_with("hydrobond: "),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read(&model).expect("still there"), before);
+    let _ = std::fs::remove_dir_all(&dir);
+}
