@@ -204,27 +204,9 @@ impl ImplicitConstraint {
         let mut values = Vec::with_capacity(self.features.len());
         for (feature, name) in &self.features {
             let feature = *feature;
-            let index = (sim.columns.iter().position(|c| c.name == *name))
+            let series = sim
+                .column(name)
                 .ok_or_else(|| format!("the run has no column `{name}`"))?;
-            // The sample extremes and the last sample need no full metrics: read them straight
-            // off the rows, without copying the column (they are what most constraints read,
-            // once per trial of an optimisation).
-            if matches!(feature, Feature::Peak | Feature::Min | Feature::Final) {
-                let mut samples = sim.rows().map(|r| r[index]);
-                let first = samples
-                    .next()
-                    .ok_or_else(|| format!("{}({name}): the run has no samples", feature.name()))?;
-                let (min, max, last) = samples.fold((first, first, first), |(lo, hi, _), v| {
-                    (lo.min(v), hi.max(v), v)
-                });
-                values.push(match feature {
-                    Feature::Peak => max,
-                    Feature::Min => min,
-                    _ => last,
-                });
-                continue;
-            }
-            let series: Vec<f64> = sim.rows().map(|r| r[index]).collect();
             let m = response_metrics(&sim.times, &series, &MetricsConfig::default())
                 .map_err(|e| format!("{}({name}): {e}", feature.name()))?;
             let v = match feature {

@@ -1358,22 +1358,5 @@ seed = 3
             study.violated(&[4.0, 2.0], &sim).as_deref(),
             Some("final(Pc) >= 0.5 Pa")
         );
-        // peak, min and final are read straight off the rows: the same numbers as the full
-        // response metrics give.
-        let m = crate::response_metrics(
-            &sim.times,
-            &sim.column("Pc").expect("a Pc column"),
-            &crate::MetricsConfig::default(),
-        )
-        .expect("measurable");
-        let features = resolve(&GOOD.replace(
-            r#"constraints = ["final(Pc) >= 0.5 Pa", "R*Cv <= 4 s"]"#,
-            r#"constraints = ["peak(Pc) <= 10 Pa", "min(Pc) >= -10 Pa", "final(Pc) >= -10 Pa"]"#,
-        ))
-        .expect("resolves");
-        assert_eq!(
-            features.constraint_values(&[4.0, 2.0], &sim),
-            vec![Ok(m.max), Ok(m.min), Ok(m.final_value)]
-        );
     }
 }
