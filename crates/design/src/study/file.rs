@@ -166,20 +166,7 @@ impl StudySpec {
     /// two kinds of values.
     pub fn parse(path: &Path, text: &str) -> Result<StudySpec, StudyError> {
         let source = Source { path, text };
-        let raw: RawStudy = toml::from_str(text).map_err(|e| {
-            let at = Location::File {
-                path: path.to_path_buf(),
-                position: e.span().map(|s| Position::of_offset(text, s.start)),
-            };
-            StudyError::new(
-                &at,
-                "",
-                StudyErrorKind::Toml {
-                    message: e.message().trim().to_string(),
-                },
-            )
-        })?;
-        source.study(raw)
+        source.study(from_toml(path, text)?)
     }
 
     /// Read and [parse](Self::parse) study file `path`.
@@ -187,21 +174,45 @@ impl StudySpec {
     /// # Errors
     /// [`StudyErrorKind::Io`] when the file cannot be read, else as [`StudySpec::parse`].
     pub fn read(path: &Path) -> Result<StudySpec, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            let at = Location::File {
-                path: path.to_path_buf(),
-                position: None,
-            };
-            StudyError::new(
-                &at,
-                "",
-                StudyErrorKind::Io {
-                    message: e.to_string(),
-                },
-            )
-        })?;
-        StudySpec::parse(path, &text)
+        StudySpec::parse(path, &read_text(path)?)
     }
+}
+
+/// Study file `path`'s text `text` as TOML into `T`; a syntax or type error at its position.
+pub(super) fn from_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+) -> Result<T, StudyError> {
+    toml::from_str(text).map_err(|e| {
+        let at = Location::File {
+            path: path.to_path_buf(),
+            position: e.span().map(|s| Position::of_offset(text, s.start)),
+        };
+        StudyError::new(
+            &at,
+            "",
+            StudyErrorKind::Toml {
+                message: e.message().trim().to_string(),
+            },
+        )
+    })
+}
+
+/// The text of study file `path`; [`StudyErrorKind::Io`] when it cannot be read.
+pub(super) fn read_text(path: &Path) -> Result<String, StudyError> {
+    std::fs::read_to_string(path).map_err(|e| {
+        let at = Location::File {
+            path: path.to_path_buf(),
+            position: None,
+        };
+        StudyError::new(
+            &at,
+            "",
+            StudyErrorKind::Io {
+                message: e.to_string(),
+            },
+        )
+    })
 }
 
 impl Source<'_> {

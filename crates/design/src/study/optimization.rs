@@ -9,7 +9,7 @@
 //! `docs/study-format.md` ("Optimisation studies").
 
 use super::constraint::{ImplicitConstraint, Scope};
-use super::error::{Location, Position, StudyError, StudyErrorKind};
+use super::error::{Location, StudyError, StudyErrorKind};
 use super::file::{RawStudy, RawValue, Source};
 use super::resolve::{check_value, seconds, target_dimension};
 use super::spec::{Located, StudySpec, Target, Value};
@@ -246,20 +246,7 @@ impl OptimizationSpec {
     /// `[time, value]`.
     pub fn parse(path: &Path, text: &str) -> Result<OptimizationSpec, StudyError> {
         let source = Source { path, text };
-        let raw: RawOptimization = toml::from_str(text).map_err(|e| {
-            let at = Location::File {
-                path: path.to_path_buf(),
-                position: e.span().map(|s| Position::of_offset(text, s.start)),
-            };
-            StudyError::new(
-                &at,
-                "",
-                StudyErrorKind::Toml {
-                    message: e.message().trim().to_string(),
-                },
-            )
-        })?;
-        source.optimization(raw)
+        source.optimization(super::file::from_toml(path, text)?)
     }
 
     /// Read and [parse](Self::parse) optimisation study file `path`.
@@ -267,20 +254,7 @@ impl OptimizationSpec {
     /// # Errors
     /// [`StudyErrorKind::Io`] when the file cannot be read, else as [`OptimizationSpec::parse`].
     pub fn read(path: &Path) -> Result<OptimizationSpec, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            let at = Location::File {
-                path: path.to_path_buf(),
-                position: None,
-            };
-            StudyError::new(
-                &at,
-                "",
-                StudyErrorKind::Io {
-                    message: e.to_string(),
-                },
-            )
-        })?;
-        OptimizationSpec::parse(path, &text)
+        OptimizationSpec::parse(path, &super::file::read_text(path)?)
     }
 
     /// The model file, for the caller to load.
