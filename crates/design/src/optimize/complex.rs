@@ -872,30 +872,12 @@ impl Complex {
     }
 
     fn spread(&self) -> f64 {
-        let (lo, hi) = self
-            .values
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                (lo.min(v), hi.max(v))
-            });
-        hi - lo
+        super::search::spread(&self.values)
     }
 
     /// The centroid of the slots `include` selects.
     fn centroid(&self, include: impl Fn(usize) -> bool) -> Vec<f64> {
-        let mut sum = vec![0.0; self.bounds.len()];
-        let mut count = 0usize;
-        for (i, point) in self.points.iter().enumerate() {
-            if include(i) {
-                for (s, x) in sum.iter_mut().zip(point) {
-                    *s += x;
-                }
-                count += 1;
-            }
-        }
-        #[allow(clippy::cast_precision_loss)]
-        let count = count.max(1) as f64;
-        sum.iter().map(|s| s / count).collect()
+        super::search::centroid(&self.points, include)
     }
 
     fn entry(

@@ -33,9 +33,9 @@
 
 use super::complex::{
     Ask, Evaluation, HistoryEntry, Outcome, Rejection, SearchError, Stage, Termination, Told,
-    Vertex, check_bounds,
+    check_bounds,
 };
-use super::search::{self, Search, centroid, lowest, spread};
+use super::search::{self, Search, centroid, outcome_of, spread};
 use crate::study::random::draw;
 use serde::{Deserialize, Serialize};
 
@@ -334,26 +334,13 @@ impl NelderMead {
     }
 
     fn finish(&mut self, termination: Termination) {
-        let best = lowest(&self.values);
-        let s = spread(&self.values);
-        self.state = State::Done(Outcome {
+        self.state = State::Done(outcome_of(
             termination,
-            best: self.simplex[best].clone(),
-            best_value: self.values[best],
-            centroid: centroid(&self.simplex, |_| true),
-            spread: s.is_finite().then_some(s),
-            reflections: self.iterations,
-            evaluations: self.history.len(),
-            complex: self
-                .simplex
-                .iter()
-                .zip(&self.values)
-                .map(|(p, v)| Vertex {
-                    point: p.clone(),
-                    value: v.is_finite().then_some(*v),
-                })
-                .collect(),
-        });
+            &self.simplex,
+            &self.values,
+            self.iterations,
+            self.history.len(),
+        ));
     }
 }
 

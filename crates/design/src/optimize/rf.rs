@@ -54,9 +54,11 @@
 
 use super::complex::{
     Ask, Evaluation, HistoryEntry, Outcome, Rejection, SearchError, Stage, Termination, Told,
-    Vertex, check_bounds, initial_points,
+    check_bounds, initial_points,
 };
-use super::search::{self, Search, centroid, highest, lowest, parameter_spread, spread};
+use super::search::{
+    self, Search, centroid, highest, lowest, outcome_of, parameter_spread, spread,
+};
 use crate::study::random::{draw, unit};
 use serde::{Deserialize, Serialize};
 
@@ -453,26 +455,13 @@ impl ComplexRf {
     }
 
     fn finish(&mut self, termination: Termination) {
-        let best = lowest(&self.values);
-        let s = spread(&self.values);
-        self.state = State::Done(Outcome {
+        self.state = State::Done(outcome_of(
             termination,
-            best: self.points[best].clone(),
-            best_value: self.values[best],
-            centroid: centroid(&self.points, |_| true),
-            spread: s.is_finite().then_some(s),
-            reflections: self.reflections,
-            evaluations: self.history.len(),
-            complex: self
-                .points
-                .iter()
-                .zip(&self.values)
-                .map(|(p, v)| Vertex {
-                    point: p.clone(),
-                    value: v.is_finite().then_some(*v),
-                })
-                .collect(),
-        });
+            &self.points,
+            &self.values,
+            self.reflections,
+            self.history.len(),
+        ));
     }
 }
 

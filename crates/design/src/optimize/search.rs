@@ -1,7 +1,9 @@
 //! The one ask–tell interface every search implements ([`Search`]), and what the searches
 //! share: recording a told point in the history, centroids, spreads.
 
-use super::complex::{Ask, Evaluation, HistoryEntry, Outcome, SearchError, Stage, Told};
+use super::complex::{
+    Ask, Evaluation, HistoryEntry, Outcome, SearchError, Stage, Termination, Told, Vertex,
+};
 
 /// A search driven by ask–tell (the book's reverse communication between COMPLEX and MIMIC,
 /// §9.4.4): [`ask`](Search::ask) for the points to evaluate, [`tell`](Search::tell) one
@@ -133,6 +135,37 @@ pub(crate) fn entry(
         failure,
         accepted: true,
         rejection,
+    }
+}
+
+/// The outcome of a search whose working set is `points` with `values` (the Nelder–Mead
+/// simplex, the Complex-RF complex): the lowest point, the centroid of all, the spread of the
+/// values (`None` when not finite) and each point as a vertex.
+pub(crate) fn outcome_of(
+    termination: Termination,
+    points: &[Vec<f64>],
+    values: &[f64],
+    reflections: usize,
+    evaluations: usize,
+) -> Outcome {
+    let best = lowest(values);
+    let s = spread(values);
+    Outcome {
+        termination,
+        best: points[best].clone(),
+        best_value: values[best],
+        centroid: centroid(points, |_| true),
+        spread: s.is_finite().then_some(s),
+        reflections,
+        evaluations,
+        complex: points
+            .iter()
+            .zip(values)
+            .map(|(p, v)| Vertex {
+                point: p.clone(),
+                value: v.is_finite().then_some(*v),
+            })
+            .collect(),
     }
 }
 
