@@ -321,6 +321,21 @@ mod tests {
             .collect()
     }
 
+    /// `c·(jωI − A)⁻¹·b` at `f` Hz by a dense complex LU (`a` row-major, `n × n`).
+    fn dense_response(a: &[f64], b: &[f64], c: &[f64], f: f64) -> Complex<f64> {
+        let n = b.len();
+        let dense_a = DMatrix::from_row_slice(n, n, a);
+        let w = 2.0 * PI * f;
+        let m = DMatrix::from_fn(n, n, |r, k| {
+            Complex::new(-dense_a[(r, k)], if r == k { w } else { 0.0 })
+        });
+        let z = m
+            .lu()
+            .solve(&DVector::from_fn(n, |r, _| Complex::new(b[r], 0.0)))
+            .unwrap();
+        z.iter().zip(c).map(|(z, c)| z * *c).sum()
+    }
+
     /// A 7-state system with entries from a fixed linear congruential sequence, its response
     /// against a dense complex solve of `(jωI − A)·z = b`.
     #[test]
@@ -348,18 +363,8 @@ mod tests {
         };
         let frequencies = [0.0, 0.01, 0.3, 1.0, 7.0];
         let response = model.frequency_response("u0", "y0", &frequencies).unwrap();
-        let dense_a = DMatrix::from_row_slice(n, n, &a);
         for (p, &f) in response.points.iter().zip(&frequencies) {
-            let w = 2.0 * PI * f;
-            let m = DMatrix::from_fn(n, n, |r, k| {
-                Complex::new(-dense_a[(r, k)], if r == k { w } else { 0.0 })
-            });
-            let z = m
-                .lu()
-                .solve(&DVector::from_fn(n, |r, _| Complex::new(b[r], 0.0)))
-                .unwrap();
-            let g: Complex<f64> =
-                z.iter().zip(&c).map(|(z, c)| z * *c).sum::<Complex<f64>>() + 0.25;
+            let g = dense_response(&a, &b, &c, f) + 0.25;
             assert!(
                 (Complex::new(p.real, p.imag) - g).norm() < 1e-12 * g.norm().max(1.0),
                 "{f} Hz"
@@ -411,17 +416,8 @@ mod tests {
         };
         let frequencies = [0.0, 0.01, 0.1, 1.0, 10.0, 100.0];
         let response = model.frequency_response("u0", "y0", &frequencies).unwrap();
-        let dense_a = DMatrix::from_row_slice(n, n, &a);
         for (p, &f) in response.points.iter().zip(&frequencies) {
-            let w = 2.0 * PI * f;
-            let m = DMatrix::from_fn(n, n, |r, k| {
-                Complex::new(-dense_a[(r, k)], if r == k { w } else { 0.0 })
-            });
-            let z = m
-                .lu()
-                .solve(&DVector::from_fn(n, |r, _| Complex::new(b[r], 0.0)))
-                .unwrap();
-            let g: Complex<f64> = z.iter().zip(&c).map(|(z, c)| z * *c).sum();
+            let g = dense_response(&a, &b, &c, f);
             assert!(
                 (Complex::new(p.real, p.imag) - g).norm() < 1e-9 * g.norm(),
                 "{f} Hz: {} {} against {g}",
